@@ -1,0 +1,47 @@
+# Set-up for a fresh machine: `make demo` and `make test` each install what is missing first.
+VENV ?= .venv
+PYTHON_BOOT ?= python3
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+DEBIAN_LIBS := libusb-1.0-0 libgl1
+
+.PHONY: demo test bench lint sysdeps venv clean-venv
+
+demo: $(STAMP)
+	$(PY) -m softgrasp decompose duck --units mm --json figures/demo_duck_segments.json \
+		--figure figures/demo_duck_segments.png --colored-mesh figures/demo_duck_segments.ply --force
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(PY) benchmarks/run_all.py
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+venv: $(STAMP)
+
+# open3d's wheel links against these Debian libraries; install them when we may, otherwise say what is missing.
+sysdeps:
+	@missing=""; for lib in $(DEBIAN_LIBS); do \
+		dpkg-query -W -f='$${Status}' $$lib 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$lib"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+		if [ "$$(id -u)" = "0" ]; then \
+			echo "Installing Debian packages:$$missing"; \
+			apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing; \
+		else \
+			echo "softgrasp needs these Debian packages, which are missing:$$missing"; \
+			echo "Install them with:  sudo apt-get install$$missing"; exit 1; \
+		fi; \
+	fi
+
+$(STAMP): pyproject.toml | sysdeps
+	@test -x $(PY) || $(PYTHON_BOOT) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev]'
+	@touch $(STAMP)
+
+clean-venv:
+	rm -rf $(VENV)
