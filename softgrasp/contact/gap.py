@@ -1,0 +1,228 @@
+"""Gap from a pad's plane to a surface along the pad normal, on a grid of pad points.
+
+The gap at pad point ``(xi, eta)`` is the signed distance ``t`` along ``pad.normal`` from
+the pad plane to where the line ``center + xi u + eta v + t n`` enters the object;
+surfaces behind the pad plane give negative gaps (the pad already overlaps the object
+there) and lines that miss the object give ``+inf``.
+
+Two surfaces are supported: an analytic quadric (the entry root of a scalar quadratic per
+line, exact) and a triangle mesh (every line is parallel to the pad normal, so casting
+them is a 2-D point-in-triangle test in the pad plane with the height interpolated
+barycentrically, exact for the mesh and without a spatial index).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from softgrasp.contact.pad import Pad
+
+__all__ = [
+    "INTERIOR_CHOICES",
+    "MeshGap",
+    "QuadricGap",
+    "quadric_matrices",
+    "validate_coefficients",
+]
+
+INTERIOR_CHOICES = ("auto", "negative", "positive")
+_CHUNK = 2_000_000  # candidate (triangle, node) pairs per vectorized batch
+
+
+def validate_coefficients(coefficients) -> np.ndarray:
+    """Return quadric coefficients as a finite (10,) float array or raise ValueError.
+
+    ``coefficients`` may be an array or any object with a ``coefficients`` attribute (a
+    decomposition region). Order: ``[x^2, y^2, z^2, xy, yz, zx, x, y, z, 1]``, metres.
+    """
+    raw = getattr(coefficients, "coefficients", coefficients)
+    try:
+        array = np.array(raw, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"coefficients must be 10 finite numbers (quadric), got {raw!r}"
+        ) from None
+    if array.shape != (10,) or not np.all(np.isfinite(array)):
+        raise ValueError(f"coefficients must be 10 finite numbers (quadric), got {raw!r}")
+    if not np.any(array[:9]):
+        raise ValueError(f"coefficients describe no surface (all but a9 are zero): {raw!r}")
+    return array
+
+
+def quadric_matrices(coefficients: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """Split ``a`` into ``(Q, g, c)`` with ``f(p) = p^T Q p + g^T p + c``.
+
+    The cross-term coefficients carry no factor 1/2 in ``a`` (CONVENTIONS.md), so the
+    symmetric matrix ``Q`` holds half of each off the diagonal.
+    """
+    a = coefficients
+    quadratic = np.array(
+        [
+            [a[0], a[3] / 2, a[5] / 2],
+            [a[3] / 2, a[1], a[4] / 2],
+            [a[5] / 2, a[4] / 2, a[2]],
+        ]
+    )
+    return quadratic, np.array(a[6:9]), float(a[9])
+
+
+class QuadricGap:
+    """Exact gap to the quadric ``a . p = 0`` along a pad's normal.
+
+    Along the line ``o + t n`` the quadric is ``q(t) = A t^2 + B t + C``. The object is
+    the side where ``sign * f < 0``; the line enters it where ``sign * q'(t) < 0``, which
+    is the root ``t = (-B - sign sqrt(D)) / (2 A)`` whatever the sign of ``A`` (evaluated
+    in the form that avoids cancellation). ``interior="auto"`` picks the sign for which the
+    first surface crossing met by the pad's lines is an entry, i.e. it assumes the pad
+    starts outside the object or just touching it.
+    """
+
+    def __init__(self, coefficients, pad: Pad, interior: str = "auto"):
+        if interior not in INTERIOR_CHOICES:
+            raise ValueError(f"interior must be one of {INTERIOR_CHOICES}, got {interior!r}")
+        self.coefficients = validate_coefficients(coefficients)
+        # Scale so the largest coefficient is 1: the roots are unchanged and the
+        # arithmetic stays in range for coefficients of any magnitude.
+        self._a = self.coefficients / np.max(np.abs(self.coefficients))
+        self.pad = pad
+        self.interior = interior
+        self.sign = {"negative": 1.0, "positive": -1.0}.get(interior)
+        quadratic, linear, constant = quadric_matrices(self._a)
+        n, u, v, c = pad.normal, pad.width_axis, pad.height_axis, pad.center
+        # q(t) for o = c + xi u + eta v, with its coefficients as polynomials in (xi, eta).
+        self._A = float(n @ quadratic @ n)
+        self._B_terms = (
+            2 * float(c @ quadratic @ n) + float(linear @ n),
+            2 * float(u @ quadratic @ n),
+            2 * float(v @ quadratic @ n),
+        )
+        self._C_terms = (
+            float(c @ quadratic @ c) + float(linear @ c) + constant,
+            2 * float(u @ quadratic @ c) + float(linear @ u),
+            2 * float(v @ quadratic @ c) + float(linear @ v),
+            float(u @ quadratic @ u),
+            float(v @ quadratic @ v),
+            2 * float(u @ quadratic @ v),
+        )
+
+    def _line_coefficients(self, xi: np.ndarray, eta: np.ndarray):
+        b0, b1, b2 = self._B_terms
+        c0, c1, c2, cuu, cvv, cuv = self._C_terms
+        B = b0 + b1 * xi + b2 * eta
+        C = c0 + c1 * xi + c2 * eta + cuu * xi * xi + cvv * eta * eta + cuv * xi * eta
+        return self._A, B, C
+
+    def _choose_sign(self, xi: np.ndarray, eta: np.ndarray) -> None:
+        A, B, C = self._line_coefficients(xi, eta)
+        first = np.full(np.shape(B), np.inf)
+        slope = np.zeros(np.shape(B))
+        for sign in (1.0, -1.0):
+            root = self._entry(A, B, C, sign)
+            better = root < first
+            first = np.where(better, root, first)
+            slope = np.where(better, 2 * A * np.where(better, root, 0.0) + B, slope)
+        if np.all(np.isinf(first)):
+            return  # no line meets the surface; any later call reports +inf gaps
+        crossing = np.argmin(first)
+        self.sign = -1.0 if slope.flat[crossing] > 0 else 1.0
+
+    @staticmethod
+    def _entry(A: float, B: np.ndarray, C: np.ndarray, sign: float) -> np.ndarray:
+        discriminant = B * B - 4.0 * A * C
+        hits = discriminant >= 0.0
+        root_d = np.sqrt(np.where(hits, discriminant, 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            stable_first = sign * B >= 0.0
+            first_form = (-B - sign * root_d) / (2.0 * A)
+            second_form = 2.0 * C / (-B + sign * root_d)
+            root = np.where(stable_first, first_form, second_form)
+        return np.where(hits & np.isfinite(root), root, np.inf)
+
+    def __call__(self, xi, eta) -> np.ndarray:
+        """Gap (metres) at pad points; ``+inf`` where the line does not enter the object."""
+        xi, eta = np.broadcast_arrays(np.asarray(xi, dtype=float), np.asarray(eta, dtype=float))
+        if self.sign is None:
+            self._choose_sign(xi, eta)
+            if self.sign is None:
+                return np.full(xi.shape, np.inf)
+        A, B, C = self._line_coefficients(xi, eta)
+        return self._entry(A, B, C, self.sign)
+
+    def on_grid(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """Gap on the grid ``xs`` (width) x ``ys`` (height): shape ``(len(ys), len(xs))``."""
+        xi, eta = np.meshgrid(xs, ys)
+        return self(xi, eta)
+
+
+class MeshGap:
+    """Exact gap to a triangle mesh along a pad's normal, by parallel ray casting.
+
+    Every ray is parallel to the pad normal, so a ray through pad point ``(xi, eta)``
+    hits a triangle iff the point lies in the triangle's projection onto the pad plane;
+    the hit distance is the barycentric interpolation of the vertices' heights. The gap
+    is the first crossing from behind the pad (the minimum height over hit triangles),
+    which for a closed mesh is where the ray enters the object.
+    """
+
+    def __init__(self, mesh, pad: Pad):
+        vertices = np.asarray(getattr(mesh, "vertices", None), dtype=float)
+        faces = np.asarray(getattr(mesh, "faces", None))
+        if vertices.ndim != 2 or vertices.shape[1:] != (3,) or faces.ndim != 2 or not len(faces):
+            raise ValueError(f"mesh must be a triangle mesh with faces, got {mesh!r}")
+        if not np.all(np.isfinite(vertices)):
+            raise ValueError("mesh must have finite vertices, got non-finite coordinates")
+        self.pad = pad
+        self._local = pad.to_pad(vertices)
+        self._faces = faces
+
+    def vertex_heights_in(self, x_range, y_range) -> np.ndarray:
+        """Heights (along the normal) of the vertices projecting into the given window."""
+        x, y, height = self._local.T
+        inside = (
+            (x >= x_range[0]) & (x <= x_range[1]) & (y >= y_range[0]) & (y <= y_range[1])
+        )
+        return height[inside]
+
+    def on_grid(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """Gap on a regular grid ``xs`` x ``ys`` (increasing, evenly spaced), ``(ny, nx)``."""
+        xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
+        nx, ny = len(xs), len(ys)
+        gap = np.full(nx * ny, np.inf)
+        corners = self._local[self._faces]  # (faces, 3 corners, 3 coordinates)
+        x, y, height = corners[..., 0], corners[..., 1], corners[..., 2]
+        step_x = (xs[-1] - xs[0]) / max(nx - 1, 1)
+        step_y = (ys[-1] - ys[0]) / max(ny - 1, 1)
+        # Grid index ranges covered by each triangle's bounding box, clipped to the grid.
+        i_low = np.maximum(np.ceil((x.min(1) - xs[0]) / step_x - 1e-9), 0).astype(np.int64)
+        i_high = np.minimum(np.floor((x.max(1) - xs[0]) / step_x + 1e-9), nx - 1)
+        j_low = np.maximum(np.ceil((y.min(1) - ys[0]) / step_y - 1e-9), 0).astype(np.int64)
+        j_high = np.minimum(np.floor((y.max(1) - ys[0]) / step_y + 1e-9), ny - 1)
+        count_i = (i_high.astype(np.int64) - i_low + 1).clip(min=0)
+        count_j = (j_high.astype(np.int64) - j_low + 1).clip(min=0)
+        twice_area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (
+            y[:, 1] - y[:, 0]
+        )
+        # Triangles seen edge-on have no projected area; their neighbours cover the rays.
+        keep = np.flatnonzero((count_i * count_j > 0) & (np.abs(twice_area) > 1e-30))
+        pairs = count_i[keep] * count_j[keep]
+        # Bounded batches of (triangle, grid node) candidate pairs keep memory flat.
+        batch = np.cumsum(pairs) // _CHUNK
+        for label in np.unique(batch):
+            members = batch == label
+            triangles, counts = keep[members], pairs[members]
+            triangle = np.repeat(triangles, counts)
+            offset = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+            i = i_low[triangle] + offset % count_i[triangle]
+            j = j_low[triangle] + offset // count_i[triangle]
+            px, py = xs[i] - x[triangle, 0], ys[j] - y[triangle, 0]
+            w1 = (px * (y[triangle, 2] - y[triangle, 0]) - (x[triangle, 2] - x[triangle, 0]) * py)
+            w2 = ((x[triangle, 1] - x[triangle, 0]) * py - px * (y[triangle, 1] - y[triangle, 0]))
+            w1 = w1 / twice_area[triangle]
+            w2 = w2 / twice_area[triangle]
+            w0 = 1.0 - w1 - w2
+            inside = (w0 >= -1e-12) & (w1 >= -1e-12) & (w2 >= -1e-12)
+            hit_height = (
+                w0 * height[triangle, 0] + w1 * height[triangle, 1] + w2 * height[triangle, 2]
+            )
+            np.minimum.at(gap, (j * nx + i)[inside], hit_height[inside])
+        return gap.reshape(ny, nx)
