@@ -513,7 +513,7 @@ def _revolve(profile: _Profile, faces: int, name: str) -> trimesh.Trimesh:
     # The axis points are repeated once per section; weld them (only them, exactly).
     on_axis = (vertices[:, 0] == 0.0) & (vertices[:, 1] == 0.0)
     vertices = vertices.copy()
-    vertices[on_axis, :2] = 0.0  # also turns -0.0 into 0.0, so np.unique sees one point
+    vertices[on_axis, :2] = 0.0  # cos(theta) * 0 can be -0.0; make them bit-identical
     unique, inverse = np.unique(vertices, axis=0, return_inverse=True)
     tri = inverse.reshape(-1)[tri]
     keep = (tri[:, 0] != tri[:, 1]) & (tri[:, 1] != tri[:, 2]) & (tri[:, 2] != tri[:, 0])
