@@ -72,9 +72,15 @@ class QuadricGap:
     Along the line ``o + t n`` the quadric is ``q(t) = A t^2 + B t + C``. The object is
     the side where ``sign * f < 0``; the line enters it where ``sign * q'(t) < 0``, which
     is the root ``t = (-B - sign sqrt(D)) / (2 A)`` whatever the sign of ``A`` (evaluated
-    in the form that avoids cancellation). ``interior="auto"`` picks the sign for which the
-    first surface crossing met by the pad's lines is an entry, i.e. it assumes the pad
-    starts outside the object or just touching it.
+    in the form that avoids cancellation). A pad point outside the object sees the entry
+    ahead of it (``t >= 0``); one inside sees it behind (``t <= 0``, a negative gap); a
+    line with no such entry misses (``+inf``).
+
+    ``interior="auto"`` takes the convex side as the object when the quadratic part is
+    semi-definite (ellipsoids, elliptic cylinders and paraboloids, bounded or convex
+    pieces being what a pad grasps); otherwise (hyperboloids, cones, saddles, planes) the
+    side that the pad pushes into at the surface crossing nearest to the pad plane.
+    ``"negative"`` / ``"positive"`` fix the object to ``f < 0`` / ``f > 0``.
     """
 
     def __init__(self, coefficients, pad: Pad, interior: str = "auto"):
@@ -112,18 +118,34 @@ class QuadricGap:
         C = c0 + c1 * xi + c2 * eta + cuu * xi * xi + cvv * eta * eta + cuv * xi * eta
         return self._A, B, C
 
+    def _convex_side_sign(self) -> float | None:
+        eigenvalues = np.linalg.eigvalsh(quadric_matrices(self._a)[0])
+        scale = np.max(np.abs(eigenvalues))
+        if scale == 0.0:
+            return None
+        tolerance = 1e-9 * scale
+        if np.all(eigenvalues >= -tolerance):
+            return 1.0
+        if np.all(eigenvalues <= tolerance):
+            return -1.0
+        return None
+
     def _choose_sign(self, xi: np.ndarray, eta: np.ndarray) -> None:
+        self.sign = self._convex_side_sign()
+        if self.sign is not None:
+            return
         A, B, C = self._line_coefficients(xi, eta)
-        first = np.full(np.shape(B), np.inf)
+        nearest = np.full(np.shape(B), np.inf)
         slope = np.zeros(np.shape(B))
         for sign in (1.0, -1.0):
             root = self._entry(A, B, C, sign)
-            better = root < first
-            first = np.where(better, root, first)
-            slope = np.where(better, 2 * A * np.where(better, root, 0.0) + B, slope)
-        if np.all(np.isinf(first)):
+            closer = np.abs(root) < np.abs(nearest)
+            nearest = np.where(closer, root, nearest)
+            slope = np.where(closer, 2 * A * np.where(closer, root, 0.0) + B, slope)
+        if np.all(np.isinf(nearest)):
             return  # no line meets the surface; any later call reports +inf gaps
-        crossing = np.argmin(first)
+        crossing = np.argmin(np.abs(nearest))
+        # The pad pushes into the object there: sign * q' < 0.
         self.sign = -1.0 if slope.flat[crossing] > 0 else 1.0
 
     @staticmethod
@@ -146,7 +168,9 @@ class QuadricGap:
             if self.sign is None:
                 return np.full(xi.shape, np.inf)
         A, B, C = self._line_coefficients(xi, eta)
-        return self._entry(A, B, C, self.sign)
+        entry = self._entry(A, B, C, self.sign)
+        # Outside (sign * C > 0) the entry must lie ahead, inside behind.
+        return np.where(entry * (self.sign * C) >= 0.0, entry, np.inf)
 
     def on_grid(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
         """Gap on the grid ``xs`` (width) x ``ys`` (height): shape ``(len(ys), len(xs))``."""
@@ -159,9 +183,13 @@ class MeshGap:
 
     Every ray is parallel to the pad normal, so a ray through pad point ``(xi, eta)``
     hits a triangle iff the point lies in the triangle's projection onto the pad plane;
-    the hit distance is the barycentric interpolation of the vertices' heights. The gap
-    is the first crossing from behind the pad (the minimum height over hit triangles),
-    which for a closed mesh is where the ray enters the object.
+    the hit distance is the barycentric interpolation of the vertices' heights.
+
+    Faces must be wound with outward normals (as trimesh keeps them; see
+    ``trimesh.Trimesh.fix_normals``): a hit on a face whose normal opposes the pad normal
+    is an entry. A pad point is inside the object when the last crossing behind it is an
+    entry; its gap is then that (negative) distance, and otherwise the distance to the
+    first crossing ahead of it.
     """
 
     def __init__(self, mesh, pad: Pad):
@@ -173,21 +201,21 @@ class MeshGap:
             raise ValueError("mesh must have finite vertices, got non-finite coordinates")
         self.pad = pad
         self._local = pad.to_pad(vertices)
+        self._local.flags.writeable = False
         self._faces = faces
 
-    def vertex_heights_in(self, x_range, y_range) -> np.ndarray:
-        """Heights (along the normal) of the vertices projecting into the given window."""
-        x, y, height = self._local.T
-        inside = (
-            (x >= x_range[0]) & (x <= x_range[1]) & (y >= y_range[0]) & (y <= y_range[1])
-        )
-        return height[inside]
+    @property
+    def vertices_in_pad_frame(self) -> np.ndarray:
+        """(n, 3) read-only mesh vertices as ``(xi, eta, height along the normal)``, m."""
+        return self._local
 
     def on_grid(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
         """Gap on a regular grid ``xs`` x ``ys`` (increasing, evenly spaced), ``(ny, nx)``."""
         xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
         nx, ny = len(xs), len(ys)
-        gap = np.full(nx * ny, np.inf)
+        ahead = np.full(nx * ny, np.inf)
+        behind_entry = np.full(nx * ny, -np.inf)
+        behind_exit = np.full(nx * ny, -np.inf)
         corners = self._local[self._faces]  # (faces, 3 corners, 3 coordinates)
         x, y, height = corners[..., 0], corners[..., 1], corners[..., 2]
         step_x = (xs[-1] - xs[0]) / max(nx - 1, 1)
@@ -204,6 +232,8 @@ class MeshGap:
         )
         # Triangles seen edge-on have no projected area; their neighbours cover the rays.
         keep = np.flatnonzero((count_i * count_j > 0) & (np.abs(twice_area) > 1e-30))
+        if not len(keep):
+            return ahead.reshape(ny, nx)
         pairs = count_i[keep] * count_j[keep]
         # Bounded batches of (triangle, grid node) candidate pairs keep memory flat.
         batch = np.cumsum(pairs) // _CHUNK
@@ -220,9 +250,14 @@ class MeshGap:
             w1 = w1 / twice_area[triangle]
             w2 = w2 / twice_area[triangle]
             w0 = 1.0 - w1 - w2
-            inside = (w0 >= -1e-12) & (w1 >= -1e-12) & (w2 >= -1e-12)
-            hit_height = (
-                w0 * height[triangle, 0] + w1 * height[triangle, 1] + w2 * height[triangle, 2]
-            )
-            np.minimum.at(gap, (j * nx + i)[inside], hit_height[inside])
-        return gap.reshape(ny, nx)
+            hit = (w0 >= -1e-12) & (w1 >= -1e-12) & (w2 >= -1e-12)
+            node = (j * nx + i)[hit]
+            t = (w0 * height[triangle, 0] + w1 * height[triangle, 1]
+                 + w2 * height[triangle, 2])[hit]
+            # The projected winding is the sign of the face normal's component along n.
+            entry = twice_area[triangle][hit] < 0.0
+            np.minimum.at(ahead, node[t >= 0.0], t[t >= 0.0])
+            np.maximum.at(behind_entry, node[(t < 0.0) & entry], t[(t < 0.0) & entry])
+            np.maximum.at(behind_exit, node[(t < 0.0) & ~entry], t[(t < 0.0) & ~entry])
+        inside = behind_entry > behind_exit
+        return np.where(inside, behind_entry, ahead).reshape(ny, nx)

@@ -213,16 +213,20 @@ def mesh_contact_patch(
     gap = MeshGap(mesh, pad)
 
     def touch(xs, ys, grid_gap):
-        # A flat pad first touches a mesh at a vertex, unless the pad's rim meets a face;
-        # the rim is on the coarse grid's border.
+        # A flat pad first touches a mesh at a vertex, unless its rim meets a face (the
+        # rim is on the grid's border). Vertices count if they lie no deeper below the
+        # grid minimum than the surface drops between neighbouring nodes there, which
+        # excludes the object's far side and anything behind the pad.
         row, column = np.unravel_index(np.argmin(grid_gap), grid_gap.shape)
         best, point = float(grid_gap[row, column]), np.array([xs[column], ys[row]])
-        half_w, half_h = pad.width / 2, pad.height / 2
-        heights = gap.vertex_heights_in((-half_w, half_w), (-half_h, half_h))
-        if len(heights) and heights.min() < best:
-            local = gap._local
-            inside = (np.abs(local[:, 0]) <= half_w) & (np.abs(local[:, 1]) <= half_h)
-            nearest = np.flatnonzero(inside)[np.argmin(local[inside, 2])]
+        around = grid_gap[max(row - 1, 0):row + 2, max(column - 1, 0):column + 2]
+        margin = float(np.max(np.abs(around[np.isfinite(around)] - best)))
+        local = gap.vertices_in_pad_frame
+        candidate = ((np.abs(local[:, 0]) <= pad.width / 2)
+                     & (np.abs(local[:, 1]) <= pad.height / 2)
+                     & (local[:, 2] < best) & (local[:, 2] >= best - margin))
+        if np.any(candidate):
+            nearest = np.flatnonzero(candidate)[np.argmin(local[candidate, 2])]
             best, point = float(local[nearest, 2]), local[nearest, :2].copy()
         return best, point
 
@@ -279,6 +283,8 @@ def _integrate_patch(gap_on_grid, touch, pad, depth, resolution, slide_to_contac
         xs = np.linspace(x_low, x_high, resolution + 1)
         ys = np.linspace(y_low, y_high, resolution + 1)
         grid_gap = gap_on_grid(xs, ys)
+        if slide_to_contact:
+            offset = min(offset, float(np.min(grid_gap)))
 
     # Unclipped, so that the area sees where the interpolant crosses zero; a line that
     # misses the surface counts as a full depth clear of it.
