@@ -66,7 +66,7 @@ def eccentricity_ellipse(a, b, model: str = "exact"):
         the *parameter* convention (``scipy.special.ellipe(m)``, ``m = k^2``).
         ``"approx"``: paper Eq. 17, ``e_n = 8/(15 pi) sqrt(4 (a - b)^2 + pi^2 a b)``,
         exact for a circle and for a degenerate (``b -> 0``) ellipse; it
-        over-estimates in between, by at most 1.36 % (near ``a/b = 5.5``).
+        over-estimates in between, by at most 1.35 % (near ``a/b = 5.5``).
         ``"ciocarlie"``: ``e_n = 8/15 sqrt(a b)``, the area-only value of GraspIt! and
         the paper's ref. [16]; exact only for a circle.
 
