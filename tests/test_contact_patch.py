@@ -471,3 +471,25 @@ def test_region_objects_with_coefficients_are_accepted():
     patch = contact_patch(Region(), pad_above_tip(), resolution=32)
     assert patch.load_per_stiffness == contact_patch(ELLIPSOID, pad_above_tip(),
                                                      resolution=32).load_per_stiffness
+
+
+def test_a_sliver_between_coarse_nodes_is_found_and_followed_to_the_pad_edges():
+    # A thin diagonal ridge (parabolic cylinder of radius 20 um, patch 0.57 mm wide) runs
+    # between the coarse pass's nodes; sliding finds it, and the refined window must grow
+    # along it to the pad's edges. A symmetric profile cut obliquely by straight edges
+    # carries the centre line's length times the cross-section's load.
+    radius, spacing = 2e-5, 0.04 / 32
+    offset = spacing / 2  # ridge x - y = offset: no coarse node within 0.44 mm of it
+    k = 1 / (4 * radius)  # s^2 / (2R) with s = (x - y - offset) / sqrt(2)
+    ridge = np.array([k, k, 0, -2 * k, 0, 0, -2 * offset * k, 2 * offset * k, 1.0,
+                      offset**2 * k])
+    pad = Pad(center=[0, 0, 0.001], normal=[0, 0, -1], width_axis=[1, 0, 0], width=0.04,
+              height=0.04)
+    half_width = math.sqrt(2 * radius * DEPTH)
+    length = math.sqrt(2) * (0.04 - offset)
+    refined = contact_patch(ridge, pad, resolution=512)
+    whole_pad = contact_patch(ridge, pad, resolution=512, refine=False)
+    np.testing.assert_allclose(refined.grid_x[[0, -1]], [-0.02, 0.02])
+    assert refined.load_per_stiffness == pytest.approx(whole_pad.load_per_stiffness, rel=1e-9)
+    assert refined.load_per_stiffness == pytest.approx(length * 4 * half_width * DEPTH / 3,
+                                                       rel=1e-2)

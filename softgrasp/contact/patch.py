@@ -38,6 +38,7 @@ __all__ = [
 
 DEFAULT_DEPTH = 0.002  # m, the paper's press depth (Sec. VII)
 COARSE_INTERVALS = 32  # coarse pass used to find the patch before refining
+MAX_WINDOW_GROWTH = 8  # widenings of the refined window (doubling steps)
 
 
 @dataclass(frozen=True, eq=False)
@@ -280,11 +281,27 @@ def _integrate_patch(gap_on_grid, touch, pad, depth, resolution, slide_to_contac
         # One coarse interval of margin: the patch boundary lies within it.
         x_low, x_high = xs[max(columns.min() - 1, 0)], xs[min(columns.max() + 1, first)]
         y_low, y_high = ys[max(rows.min() - 1, 0)], ys[min(rows.max() + 1, first)]
-        xs = np.linspace(x_low, x_high, resolution + 1)
-        ys = np.linspace(y_low, y_high, resolution + 1)
-        grid_gap = gap_on_grid(xs, ys)
-        if slide_to_contact:
-            offset = min(offset, float(np.min(grid_gap)))
+        step_x, step_y = xs[1] - xs[0], ys[1] - ys[0]
+        for _ in range(MAX_WINDOW_GROWTH + 1):
+            xs = np.linspace(x_low, x_high, resolution + 1)
+            ys = np.linspace(y_low, y_high, resolution + 1)
+            grid_gap = gap_on_grid(xs, ys)
+            if slide_to_contact:
+                offset = min(offset, float(np.min(grid_gap)))
+            # A patch that reaches a window side inside the pad was under-sampled by the
+            # coarse pass (e.g. a sliver between coarse nodes): widen that side, retry.
+            reaching = depth - (grid_gap - offset) > 0.0
+            grow_left = reaching[:, 0].any() and x_low > -half_w
+            grow_right = reaching[:, -1].any() and x_high < half_w
+            grow_down = reaching[0, :].any() and y_low > -half_h
+            grow_up = reaching[-1, :].any() and y_high < half_h
+            if not (grow_left or grow_right or grow_down or grow_up):
+                break
+            x_low = max(x_low - step_x, -half_w) if grow_left else x_low
+            x_high = min(x_high + step_x, half_w) if grow_right else x_high
+            y_low = max(y_low - step_y, -half_h) if grow_down else y_low
+            y_high = min(y_high + step_y, half_h) if grow_up else y_high
+            step_x, step_y = 2 * step_x, 2 * step_y  # reach the pad's edge in a few tries
 
     # Unclipped, so that the area sees where the interpolant crosses zero; a line that
     # misses the surface counts as a full depth clear of it.
