@@ -493,3 +493,24 @@ def test_a_sliver_between_coarse_nodes_is_found_and_followed_to_the_pad_edges():
     assert refined.load_per_stiffness == pytest.approx(whole_pad.load_per_stiffness, rel=1e-9)
     assert refined.load_per_stiffness == pytest.approx(length * 4 * half_width * DEPTH / 3,
                                                        rel=1e-2)
+
+
+def test_generated_duck_body_mesh_and_its_exact_quadric_agree():
+    # The built-in duck carries its pieces' coefficients in mm, positive outside.
+    from softgrasp import objects
+
+    duck = objects.duck(faces=20000)
+    body = duck.metadata["primitives"][0]
+    duck.apply_scale(1e-3)
+    millimetres_to_metres = np.r_[[1e6] * 6, [1e3] * 3, 1.0]  # p_mm = 1000 p_m
+    coefficients = np.array(body["coefficients"]) * millimetres_to_metres
+    center, axes = np.array(body["center"]) * 1e-3, np.array(body["axes"])
+    tip = center - body["semi_axes"][2] * 1e-3 * axes[2]  # bottom of the body
+    pad = Pad(center=tip - 0.005 * axes[2], normal=axes[2], width_axis=axes[0],
+              width=0.03, height=0.03)
+    analytic = contact_patch(coefficients, pad, resolution=96, interior="negative")
+    meshed = contact_patch(duck, pad, resolution=96)
+    assert analytic.in_contact and meshed.in_contact and not analytic.clipped
+    assert meshed.eccentricity == pytest.approx(analytic.eccentricity, rel=5e-3)
+    assert meshed.area == pytest.approx(analytic.area, rel=1e-2)
+    assert meshed.slide_offset == pytest.approx(0.005, abs=2e-5)

@@ -15,6 +15,10 @@ The integrals use the trapezoidal rule on the grid nodes; ``delta`` has a kink a
 patch boundary, so the error falls as ``O(h^2)`` in the grid spacing ``h``. With
 ``refine=True`` a coarse pass over the whole pad locates the patch and a second pass
 spends ``resolution`` intervals on the patch's bounding box only.
+
+Sliding and the gap are signed: a pad placed partly inside the object (overlapping it)
+slides back until it only touches, so a pad that collides with another part of the object
+reports a large negative ``slide_offset``; collision checks belong to the planner.
 """
 
 from __future__ import annotations
@@ -142,8 +146,10 @@ def contact_patch(
         is measured from the pad as placed.
     refine : bool, default True
         Locate the patch on a coarse grid over the pad, then integrate on a grid of
-        ``resolution`` intervals over the patch's bounding box. A patch too small to
-        cover a coarse node is found only when sliding (it surrounds the touch point).
+        ``resolution`` intervals over the patch's bounding box, widened while the patch
+        reaches one of its sides inside the pad. A patch too small to cover any coarse
+        node is found only when sliding (it surrounds the touch point); without sliding
+        such a patch (under 1/32 of the pad's side) may be reported as no contact.
     interior : {"auto", "negative", "positive"}, default "auto"
         Quadrics only: which side of ``f = 0`` is the object. ``"auto"``: the side that
         the pad's lines first enter (the pad starts outside or touching the object).
