@@ -1,0 +1,30 @@
+"""Grasp quality with soft contacts: conic programs on the exact friction cones.
+
+Pipeline stage: after contact mechanics (which gives each pad's eccentricity ``en``) and grasp
+postures; before the planner. Units are SI (m, N, N·m).
+
+- :class:`Contact`: position, pushing normal (into the object), ``mu``, ``en``, model.
+- :func:`min_effort`: least normal force resisting an external wrench (one SOCP).
+- :func:`wrench_ball`: Ferrari–Canny epsilon on the exact cones with certified bounds.
+- :func:`ferrari_canny`: the classical polyhedral epsilon (linearized cones, qhull).
+"""
+
+from softgrasp.quality.contact import CONTACT_MODELS, Contact, unit_wrench_sets, wrench_maps
+from softgrasp.quality.effort import OBJECTIVES, EffortResult, min_effort
+from softgrasp.quality.epsilon import NORMS, EpsilonResult, wrench_ball
+from softgrasp.quality.polyhedral import PolyhedralResult, ferrari_canny
+
+__all__ = [
+    "CONTACT_MODELS",
+    "NORMS",
+    "OBJECTIVES",
+    "Contact",
+    "EffortResult",
+    "EpsilonResult",
+    "PolyhedralResult",
+    "ferrari_canny",
+    "min_effort",
+    "unit_wrench_sets",
+    "wrench_ball",
+    "wrench_maps",
+]

@@ -1,0 +1,243 @@
+"""Least contact effort that resists an external wrench: one second-order cone program.
+
+Given contacts and an external wrench ``w_ext = [fx, fy, fz, tx, ty, tz]`` (N, N·m about
+``center``), find contact forces ``f_i = [p, t1, t2, tau]`` inside their friction cones with
+
+    sum_i G_i f_i + w_ext = 0
+
+that minimise one of
+
+- ``"max_normal"``: the largest normal force ``max_i p_i``;
+- ``"sum_normal"``: the total normal force ``sum_i p_i``;
+- ``"grip"``: a parallel gripper squeezes every jaw with the same force, ``p_i = g`` for all
+  contacts (one contact per jaw); the value is that grip force ``g``.
+
+Both backends state the same program: ``"cvxpy"`` models it readably, ``"clarabel"`` builds
+Clarabel's sparse matrices directly from a pattern cached per structure (the fast path).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import clarabel
+import numpy as np
+
+from softgrasp.quality._conic import (
+    ReusableSolver,
+    SparsePattern,
+    cvxpy_status_name,
+    validate_backend,
+)
+from softgrasp.quality.contact import (
+    _finite_vector,
+    validate_center,
+    validate_contacts,
+    wrench_maps,
+)
+
+OBJECTIVES = ("max_normal", "sum_normal", "grip")
+
+
+@dataclass(frozen=True)
+class EffortResult:
+    """Outcome of :func:`min_effort`.
+
+    Attributes
+    ----------
+    value : float
+        The optimal effort (N); NaN unless ``status == "optimal"``.
+    forces : ndarray, shape (k, 4)
+        Per contact ``[p, t1, t2, tau]`` (N, N, N, N·m) in the contact's tangent frame;
+        NaN unless optimal.
+    status : str
+        ``"optimal"``, ``"infeasible"`` (no admissible forces resist the wrench) or
+        ``"solver_error: ..."``.
+    frames : ndarray, shape (k, 3, 3)
+        Rows ``t1, t2, normal`` of each contact, to map ``forces`` to the object frame.
+    objective : str
+    backend : str
+    """
+
+    value: float
+    forces: np.ndarray
+    status: str
+    frames: np.ndarray
+    objective: str
+    backend: str
+
+
+def _validate(contacts, wrench, center, objective, backend):
+    contacts = validate_contacts(contacts)
+    wrench = _finite_vector(wrench, "wrench", 6)
+    center = validate_center(center)
+    if objective not in OBJECTIVES:
+        raise ValueError(f"objective must be one of {OBJECTIVES}, got {objective!r}")
+    validate_backend(backend)
+    return contacts, wrench, center
+
+
+@lru_cache(maxsize=256)
+def _structure(dimensions: tuple[int, ...], objective: str):
+    """Row layout, cones and sparsity of the direct program for one cone-type signature."""
+    k = len(dimensions)
+    n = 4 * k + (objective != "sum_normal")
+    t = 4 * k  # index of the epigraph / grip variable
+    zero_rows, nonneg_rows, soc_blocks = [], [], []
+    # Rows are recorded as (coefficient list [(col, value)], b-kind) with values filled later.
+    zero_rows.extend(("equilibrium", r) for r in range(6))
+    for i, dim in enumerate(dimensions):
+        if dim == 1:
+            zero_rows.extend(("fix", 4 * i + j) for j in (1, 2, 3))
+            nonneg_rows.append(("nonneg_p", i))
+        elif dim == 3:
+            zero_rows.append(("fix", 4 * i + 3))
+            soc_blocks.append((i, 3))
+        else:
+            soc_blocks.append((i, 4))
+        if objective == "grip":
+            zero_rows.append(("grip", i))
+        elif objective == "max_normal":
+            nonneg_rows.append(("max", i))
+    m = len(zero_rows) + len(nonneg_rows) + sum(size for _, size in soc_blocks)
+    mask = np.zeros((m, n), dtype=bool)
+    row = 0
+    for kind, index in zero_rows:
+        if kind == "equilibrium":
+            mask[row, : 4 * k] = True
+        elif kind == "fix":
+            mask[row, index] = True
+        else:
+            mask[row, [4 * index, t]] = True
+        row += 1
+    for kind, index in nonneg_rows:
+        mask[row, 4 * index] = True
+        if kind == "max":
+            mask[row, t] = True
+        row += 1
+    for i, size in soc_blocks:
+        for j in range(size):
+            mask[row + j, 4 * i + j] = True
+        row += size
+    cones = []
+    if zero_rows:
+        cones.append(clarabel.ZeroConeT(len(zero_rows)))
+    if nonneg_rows:
+        cones.append(clarabel.NonnegativeConeT(len(nonneg_rows)))
+    cones.extend(clarabel.SecondOrderConeT(size) for _, size in soc_blocks)
+    q = np.zeros(n)
+    if objective == "sum_normal":
+        q[0 : 4 * k : 4] = 1.0
+    else:
+        q[t] = 1.0
+    solver = ReusableSolver(q, SparsePattern(mask), cones)
+    return zero_rows, nonneg_rows, soc_blocks, m, n, q, solver
+
+
+def _solve_direct(contacts, maps, wrench, objective):
+    dimensions = tuple(contact.cone_dimension for contact in contacts)
+    zero_rows, nonneg_rows, soc_blocks, m, n, q, solver = _structure(dimensions, objective)
+    k = len(contacts)
+    t = 4 * k
+    A = np.zeros((m, n))
+    b = np.zeros(m)
+    A[:6, : 4 * k] = maps.transpose(1, 0, 2).reshape(6, 4 * k)
+    b[:6] = -wrench
+    row = 6
+    for kind, index in zero_rows[6:]:
+        if kind == "fix":
+            A[row, index] = 1.0
+        else:  # grip: p_i - g = 0
+            A[row, 4 * index] = 1.0
+            A[row, t] = -1.0
+        row += 1
+    for kind, index in nonneg_rows:  # s = b - A x >= 0
+        if kind == "nonneg_p":
+            A[row, 4 * index] = -1.0
+        else:  # t - p_i >= 0
+            A[row, 4 * index] = 1.0
+            A[row, t] = -1.0
+        row += 1
+    for i, size in soc_blocks:  # s = (mu p, t1, t2[, tau/en])
+        contact = contacts[i]
+        A[row, 4 * i] = -contact.mu
+        A[row + 1, 4 * i + 1] = -1.0
+        A[row + 2, 4 * i + 2] = -1.0
+        if size == 4:
+            A[row + 3, 4 * i + 3] = -1.0 / contact.en
+        row += size
+    status, x, _ = solver.solve(A, b)
+    if status != "optimal":
+        return status, np.nan, None
+    return status, float(q @ x), x[: 4 * k].reshape(k, 4)
+
+
+def _solve_cvxpy(contacts, maps, wrench, objective):
+    import cvxpy as cp
+
+    k = len(contacts)
+    forces = cp.Variable((k, 4))
+    p, t1, t2, tau = forces[:, 0], forces[:, 1], forces[:, 2], forces[:, 3]
+    resultant = sum(maps[i] @ forces[i] for i in range(k))
+    constraints = [resultant + wrench == 0]
+    for i, contact in enumerate(contacts):
+        dim = contact.cone_dimension
+        if dim == 1:
+            constraints += [p[i] >= 0, t1[i] == 0, t2[i] == 0, tau[i] == 0]
+        elif dim == 3:
+            constraints += [cp.SOC(contact.mu * p[i], cp.hstack([t1[i], t2[i]])), tau[i] == 0]
+        else:
+            constraints.append(
+                cp.SOC(contact.mu * p[i], cp.hstack([t1[i], t2[i], tau[i] / contact.en]))
+            )
+    if objective == "sum_normal":
+        effort = cp.sum(p)
+    elif objective == "max_normal":
+        effort = cp.max(p)
+    else:
+        grip = cp.Variable()
+        constraints.append(p == grip)
+        effort = grip
+    problem = cp.Problem(cp.Minimize(effort), constraints)
+    try:
+        problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9)
+    except cp.error.SolverError as error:
+        return f"solver_error: {error}", np.nan, None
+    status = cvxpy_status_name(problem.status)
+    if status != "optimal":
+        return status, np.nan, None
+    return status, float(problem.value), np.asarray(forces.value)
+
+
+def min_effort(contacts, wrench, center, objective="max_normal", backend="clarabel"):
+    """Least effort with which the contacts resist an external wrench.
+
+    Parameters
+    ----------
+    contacts : sequence of Contact, length k
+    wrench : array_like, shape (6,)
+        External wrench ``[fx, fy, fz, tx, ty, tz]`` on the object: forces in N, torques in
+        N·m about ``center`` (for instance gravity ``[0, 0, -m g, 0, 0, 0]`` about the centre
+        of mass).
+    center : array_like, shape (3,)
+        Reference point of the torques (metres).
+    objective : {"max_normal", "sum_normal", "grip"}
+        See the module docstring. ``"grip"`` couples all normal forces to one value.
+    backend : {"clarabel", "cvxpy"}
+        ``"clarabel"`` is the direct sparse fast path; ``"cvxpy"`` the readable model.
+
+    Returns
+    -------
+    EffortResult
+        ``value`` in N, ``forces`` of shape (k, 4), ``status`` ``"optimal"`` or
+        ``"infeasible"`` (or ``"solver_error: ..."``); solver trouble never raises.
+    """
+    contacts, wrench, center = _validate(contacts, wrench, center, objective, backend)
+    maps = wrench_maps(contacts, center, 1.0)
+    solve = _solve_direct if backend == "clarabel" else _solve_cvxpy
+    status, value, forces = solve(contacts, maps, wrench, objective)
+    if forces is None:
+        forces = np.full((len(contacts), 4), np.nan)
+    frames = np.stack([np.stack([c.t1, c.t2, c.normal]) for c in contacts])
+    return EffortResult(value, forces, status, frames, objective, backend)

@@ -1,0 +1,430 @@
+"""Ferrari–Canny epsilon on the exact soft cones, with a certificate ``lower <= eps <= upper``.
+
+The grasp wrench space ``W`` (torques divided by ``torque_scale``) is built from each contact's
+unit-normal-force set ``E_i = {c_i + B_i v : ||v|| <= 1}`` (see ``contact.unit_wrench_sets``):
+
+- ``norm="L1"`` (total normal force <= 1): ``W = conv(0, E_1, ..., E_k)``, support function
+  ``h(u) = max(0, max_i h_i(u))``;
+- ``norm="Linf"`` (each normal force <= 1): ``W = E'_1 + ... + E'_k`` with
+  ``E'_i = conv(0, E_i)``, support function ``h(u) = sum_i max(0, h_i(u))``;
+
+where ``h_i(u) = c_i·u + ||B_iᵀu||``. The radius of the largest origin-centred ball in ``W``
+is ``eps = min_{||u|| = 1} h(u)`` (zero unless the grasp is force closure).
+
+Bounds (derivations in ``docs/quality.md``):
+
+- upper: ``h(u)`` of any unit direction ``u`` bounds ``eps`` from above. Directions come
+  from a seeded sample and a local descent whose every step is one SOCP,
+  ``min h(u) s.t. d·u = 1`` (its minimiser ``u`` gives ``h(u/||u||) <= h(d)``).
+- lower: every support point of ``W`` lies in ``W``, so the polytope ``P`` they span is
+  inside ``W`` and its inradius (the smallest facet offset qhull reports, when the origin is
+  interior) is at most ``eps``. ``P`` is refined where it is weakest: at each round the
+  support points in the normals of the facets nearer than ``upper / (1 + tol)`` are added
+  (each such normal is also an upper-bound candidate), until ``upper / lower - 1 <= tol``.
+  Only the region near the weakest directions is ever refined, so the hull stays small.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import clarabel
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from softgrasp.quality._conic import (
+    ReusableSolver,
+    SparsePattern,
+    cvxpy_status_name,
+    validate_backend,
+)
+from softgrasp.quality.contact import (
+    _finite_scalar,
+    unit_wrench_sets,
+    validate_center,
+    validate_contacts,
+    validate_torque_scale,
+)
+
+NORMS = ("L1", "Linf")
+_RANK_TOLERANCE = 1e-9
+_CLOSURE_TOLERANCE = 1e-9
+_SAMPLE_SEED = 20240607
+_SAMPLE_SIZE = 256
+_FACETS_PER_ROUND = 24
+_STENCIL_SPREADS = (0.2,)
+_INITIAL_SAMPLES = 0
+_HULL_SAFETY = 1e-12  # relative allowance for qhull's rounding of facet offsets
+
+
+@dataclass(frozen=True)
+class EpsilonResult:
+    """Outcome of :func:`wrench_ball`.
+
+    Attributes
+    ----------
+    value : float
+        The epsilon quality (N, torques divided by ``torque_scale``); equals ``upper``, the
+        value of an actual direction, and 0 when the grasp is not force closure.
+    lower, upper : float
+        Certified bounds, ``lower <= eps <= upper`` and ``upper / lower - 1 <= tol`` when
+        ``status == "optimal"``.
+    status : str
+        ``"optimal"``, ``"not_force_closure"`` or ``"max_iterations"`` (the refinement
+        budget ran out; the bounds are still valid but wider than asked).
+    direction : ndarray, shape (6,)
+        A unit wrench direction ``u`` with ``h(u) = upper`` (the weakest direction).
+    hull_vertices : int
+        Vertices of the final inner polytope whose inradius is ``lower``.
+    conic_solves : int
+        Second-order cone programs solved (closure test and descent steps).
+    """
+
+    value: float
+    lower: float
+    upper: float
+    status: str
+    direction: np.ndarray
+    hull_vertices: int
+    conic_solves: int
+
+
+class WrenchSpace:
+    """Support function and support points of ``W`` for a batch of directions."""
+
+    def __init__(self, c: np.ndarray, B: np.ndarray, norm: str):
+        self.c, self.B, self.norm = c, B, norm
+        self.k = c.shape[0]
+        self.M = np.concatenate([c[:, :, None], B], axis=2)  # (k, 6, 4): w = M_i [λ, y]
+
+    def pieces(self, U: np.ndarray):
+        """``h_i(u)`` (N, k) and ``B_iᵀu`` (N, k, 3) for directions ``U`` (N, 6)."""
+        BtU = np.einsum("kjm,nj->nkm", self.B, U)
+        return U @ self.c.T + np.linalg.norm(BtU, axis=2), BtU
+
+    def support(self, U: np.ndarray) -> np.ndarray:
+        values, _ = self.pieces(U)
+        if self.norm == "L1":
+            return np.maximum(0.0, values.max(axis=1))
+        return np.maximum(0.0, values).sum(axis=1)
+
+    def support_point(self, U: np.ndarray) -> np.ndarray:
+        """A point of ``W`` maximising ``u·w`` for each row ``u`` of ``U``."""
+        values, BtU = self.pieces(U)
+        lengths = np.linalg.norm(BtU, axis=2, keepdims=True)
+        V = np.divide(BtU, lengths, out=np.zeros_like(BtU), where=lengths > 0)
+        points = self.c[None] + np.einsum("kjm,nkm->nkj", self.B, V)  # (N, k, 6)
+        if self.norm == "L1":
+            best = values.argmax(axis=1)
+            chosen = points[np.arange(len(U)), best]
+            return np.where((values.max(axis=1) > 0)[:, None], chosen, 0.0)
+        return np.einsum("nk,nkj->nj", (values > 0).astype(float), points)
+
+    def from_weights(self, weights: np.ndarray, tangential: np.ndarray) -> np.ndarray:
+        """Project ``(λ (k,), y (k, 3))`` onto the admissible set and return ``w`` in ``W``."""
+        weights = np.maximum(weights, 0.0)
+        lengths = np.linalg.norm(tangential, axis=1)
+        shrink = np.where(lengths > weights, weights / np.maximum(lengths, 1e-300), 1.0)
+        tangential = tangential * shrink[:, None]
+        if self.norm == "L1":
+            total = weights.sum()
+            if total > 1.0:
+                weights, tangential = weights / total, tangential / total
+        else:
+            over = np.maximum(weights, 1.0)
+            weights, tangential = weights / over, tangential / over[:, None]
+        return weights @ self.c + np.einsum("kjm,km->j", self.B, tangential)
+
+
+# ---------------------------------------------------------------------------------------------
+# Conic subproblems, each stated once for Clarabel's direct API and once in cvxpy.
+# ---------------------------------------------------------------------------------------------
+
+
+@lru_cache(maxsize=64)
+def _closure_program(k: int):
+    """max s  s.t.  sum_i M_i z_i = 0, sum λ = 1, (λ_i - s, y_i) in SOC(4). x = [z (4k), s]."""
+    n = 4 * k + 1
+    m = 7 + 4 * k
+    mask = np.zeros((m, n), dtype=bool)
+    mask[:6, : 4 * k] = True
+    mask[6, 0 : 4 * k : 4] = True
+    for i in range(k):
+        mask[7 + 4 * i : 11 + 4 * i, 4 * i : 4 * i + 4] = np.eye(4, dtype=bool)
+        mask[7 + 4 * i, -1] = True
+    q = np.zeros(n)
+    q[-1] = -1.0
+    cones = [clarabel.ZeroConeT(7)] + [clarabel.SecondOrderConeT(4) for _ in range(k)]
+    return ReusableSolver(q, SparsePattern(mask), cones)
+
+
+def _closure_margin(space: WrenchSpace, backend: str) -> float:
+    """Largest ``s`` with an equilibrium whose every force is ``s`` inside its cone."""
+    k = space.k
+    if backend == "cvxpy":
+        import cvxpy as cp
+
+        z = cp.Variable((k, 4))
+        s = cp.Variable()
+        constraints = [sum(space.M[i] @ z[i] for i in range(k)) == 0, cp.sum(z[:, 0]) == 1]
+        constraints += [cp.SOC(z[i, 0] - s, z[i, 1:]) for i in range(k)]
+        problem = cp.Problem(cp.Maximize(s), constraints)
+        try:
+            problem.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError:
+            return np.nan
+        status = cvxpy_status_name(problem.status)
+        if status == "optimal":
+            return float(s.value)
+        return 0.0 if status == "infeasible" else np.nan
+    solver = _closure_program(k)
+    A = np.zeros((7 + 4 * k, 4 * k + 1))
+    b = np.zeros(7 + 4 * k)
+    A[:6, : 4 * k] = space.M.transpose(1, 0, 2).reshape(6, 4 * k)
+    A[6, 0 : 4 * k : 4] = 1.0
+    b[6] = 1.0
+    for i in range(k):
+        A[7 + 4 * i : 11 + 4 * i, 4 * i : 4 * i + 4] = -np.eye(4)
+        A[7 + 4 * i, -1] = 1.0
+    status, x, _ = solver.solve(A, b)
+    if status == "optimal":
+        return float(x[-1])
+    return 0.0 if status == "infeasible" else np.nan
+
+
+@lru_cache(maxsize=64)
+def _descent_program(k: int, norm: str):
+    """min h(u) s.t. d·u = 1.  L1: x = [u (6), t, s (k)]; Linf: x = [u (6), z (k), s (k)]."""
+    extra = 1 if norm == "L1" else k
+    n = 6 + extra + k
+    rows_nonneg = k if norm == "L1" else 2 * k
+    m = 1 + rows_nonneg + 4 * k
+    mask = np.zeros((m, n), dtype=bool)
+    mask[0, :6] = True
+    for i in range(k):
+        mask[1 + i, :6] = True
+        mask[1 + i, 6 if norm == "L1" else 6 + i] = True
+        mask[1 + i, 6 + extra + i] = True
+        if norm == "Linf":
+            mask[1 + k + i, 6 + i] = True
+        base = 1 + rows_nonneg + 4 * i
+        mask[base, 6 + extra + i] = True
+        mask[base + 1 : base + 4, :6] = True
+    q = np.zeros(n)
+    q[6 : 6 + extra] = 1.0
+    cones = [clarabel.ZeroConeT(1), clarabel.NonnegativeConeT(rows_nonneg)]
+    cones += [clarabel.SecondOrderConeT(4) for _ in range(k)]
+    return ReusableSolver(q, SparsePattern(mask), cones)
+
+
+def _descent_step(space: WrenchSpace, d: np.ndarray, backend: str):
+    """Minimiser of ``h`` on the tangent plane ``d·u = 1`` (``None`` if the solve failed)."""
+    k, norm = space.k, space.norm
+    if backend == "cvxpy":
+        import cvxpy as cp
+
+        u = cp.Variable(6)
+        pieces = [space.c[i] @ u + cp.norm(space.B[i].T @ u) for i in range(k)]
+        objective = cp.max(cp.hstack(pieces)) if norm == "L1" else sum(cp.pos(p) for p in pieces)
+        problem = cp.Problem(cp.Minimize(objective), [d @ u == 1])
+        try:
+            problem.solve(solver=cp.CLARABEL)
+        except cp.error.SolverError:
+            return None
+        return u.value if cvxpy_status_name(problem.status) == "optimal" else None
+    solver = _descent_program(k, norm)
+    extra = 1 if norm == "L1" else k
+    rows_nonneg = k if norm == "L1" else 2 * k
+    A = np.zeros((1 + rows_nonneg + 4 * k, 6 + extra + k))
+    b = np.zeros(A.shape[0])
+    A[0, :6] = d
+    b[0] = 1.0
+    for i in range(k):  # s = (t or z_i) - c_i·u - s_i >= 0
+        A[1 + i, :6] = space.c[i]
+        A[1 + i, 6 if norm == "L1" else 6 + i] = -1.0
+        A[1 + i, 6 + extra + i] = 1.0
+        if norm == "Linf":
+            A[1 + k + i, 6 + i] = -1.0
+        base = 1 + rows_nonneg + 4 * i
+        A[base, 6 + extra + i] = -1.0
+        A[base + 1 : base + 4, :6] = -space.B[i].T
+    status, x, _ = solver.solve(A, b)
+    return x[:6] if status == "optimal" else None
+
+
+# ---------------------------------------------------------------------------------------------
+# Inner polytope refinement.
+# ---------------------------------------------------------------------------------------------
+
+
+def _nearest_points(space: WrenchSpace, u: np.ndarray, slack: float = 1e-6) -> list:
+    """Points of ``W`` on the face exposed by ``u`` closest to the origin (witness seeds).
+
+    At a minimiser ``u*`` of ``h`` on the sphere, ``eps·u*`` is a convex combination of the
+    support points of the pieces active there; this returns that combination for the pieces
+    within ``slack`` of the maximum, found by a few projected-gradient steps on the simplex.
+    """
+    values, _ = space.pieces(u[None])
+    values = values[0]
+    points = space.support_point(u[None])
+    if space.norm != "L1" or values.max() <= 0:
+        return [points[0]]
+    _, BtU = space.pieces(u[None])
+    lengths = np.linalg.norm(BtU[0], axis=1, keepdims=True)
+    V = np.divide(BtU[0], lengths, out=np.zeros_like(BtU[0]), where=lengths > 0)
+    pieces = space.c + np.einsum("kjm,km->kj", space.B, V)
+    active = pieces[values >= values.max() - slack * max(1.0, abs(values.max()))]
+    weights = np.full(len(active), 1.0 / len(active))
+    gram = active @ active.T
+    step = 1.0 / max(np.linalg.norm(gram, 2), 1e-300)
+    for _ in range(200):
+        weights = _project_simplex(weights - step * (gram @ weights))
+    return [points[0], weights @ active]
+
+
+def _project_simplex(v: np.ndarray) -> np.ndarray:
+    ordered = np.sort(v)[::-1]
+    cumulative = np.cumsum(ordered) - 1.0
+    index = np.arange(1, len(v) + 1)
+    rho = np.nonzero(ordered - cumulative / index > 0)[0][-1]
+    return np.maximum(v - cumulative[rho] / (rho + 1.0), 0.0)
+
+
+def _sample_directions(count: int) -> np.ndarray:
+    rng = np.random.default_rng(_SAMPLE_SEED)
+    U = rng.standard_normal((count, 6))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    return np.concatenate([np.eye(6), -np.eye(6), U])
+
+
+def _descend(space, u, value, backend, max_steps=40, rtol=1e-10):
+    """Local descent of ``h`` on the sphere by tangent-plane SOCPs; returns ``(u, h, solves)``."""
+    solves = 0
+    for _ in range(max_steps):
+        step = _descent_step(space, u, backend)
+        solves += 1
+        if step is None or not np.all(np.isfinite(step)):
+            break
+        candidate = step / np.linalg.norm(step)
+        candidate_value = float(space.support(candidate[None])[0])
+        if candidate_value >= value * (1.0 - rtol):
+            if candidate_value < value:
+                u, value = candidate, candidate_value
+            break
+        u, value = candidate, candidate_value
+    return u, value, solves
+
+
+def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="clarabel",
+                max_iterations=60):
+    """Ferrari–Canny epsilon of a grasp on the exact friction cones, with certified bounds.
+
+    Parameters
+    ----------
+    contacts : sequence of Contact, length k
+    center : array_like, shape (3,)
+        Point (metres) about which torques are taken, usually the centre of mass.
+    torque_scale : float
+        Length (metres) dividing the torques so that forces and torques compare.
+    norm : {"L1", "Linf"}
+        ``"L1"``: total normal force <= 1 (hull of the union); ``"Linf"``: each normal force
+        <= 1 (Minkowski sum).
+    tol : float
+        Relative gap asked of the certificate, ``upper / lower - 1 <= tol``.
+    backend : {"clarabel", "cvxpy"}
+        Who solves the conic subproblems; the bounds are verified in numpy either way.
+    max_iterations : int
+        Budget of hull refinements; when exhausted ``status == "max_iterations"`` (the
+        bounds are still valid, only wider than asked).
+
+    Returns
+    -------
+    EpsilonResult
+        ``value`` (N, with torques divided by ``torque_scale``), ``lower``, ``upper``,
+        ``status``, the weakest ``direction`` and work counters.
+    """
+    contacts = validate_contacts(contacts)
+    center = validate_center(center)
+    torque_scale = validate_torque_scale(torque_scale)
+    if norm not in NORMS:
+        raise ValueError(f"norm must be one of {NORMS}, got {norm!r}")
+    tol = _finite_scalar(tol, "tol", minimum=0.0, strict=True)
+    validate_backend(backend)
+    c, B = unit_wrench_sets(contacts, center, torque_scale)
+    space = WrenchSpace(c, B, norm)
+
+    samples = _sample_directions(_SAMPLE_SIZE)
+    values = space.support(samples)
+    best = int(np.argmin(values))
+    u_best, upper = samples[best], float(values[best])
+
+    generators = space.M.transpose(1, 0, 2).reshape(6, -1)
+    singular = np.linalg.svd(generators, compute_uv=False)
+    margin = _closure_margin(space, backend)
+    solves = 1
+    closed = singular[-1] > _RANK_TOLERANCE * singular[0] and margin > _CLOSURE_TOLERANCE
+    if not closed:
+        if singular[-1] <= _RANK_TOLERANCE * singular[0]:
+            null = np.linalg.svd(generators)[0][:, -1]
+            null_value = float(space.support(null[None])[0])
+            if null_value < upper:
+                u_best, upper = null, null_value
+        return EpsilonResult(0.0, 0.0, upper, "not_force_closure", u_best, 0, solves)
+
+
+    order = np.argsort(values)
+    for start in order[:2]:
+        u, value, used = _descend(space, samples[start], float(values[start]), backend)
+        solves += used
+        if value < upper:
+            u_best, upper = u, value
+
+    points = _initial_points(space, u_best, samples[order[:_INITIAL_SAMPLES]])
+    lower, status, hull_size = -np.inf, "max_iterations", 0
+    for _ in range(max_iterations):
+        try:
+            hull = ConvexHull(points)
+        except QhullError:
+            # Too few or degenerate points so far: widen the set with more support points.
+            points = np.concatenate([points, space.support_point(samples[len(points) % 200:][:24])])
+            continue
+        points = points[hull.vertices]
+        hull_size = len(points)
+        offsets = -hull.equations[:, 6] - _HULL_SAFETY * np.abs(points).max()
+        lower = max(lower, float(offsets.min()))
+        if lower > 0 and upper <= lower * (1.0 + tol):
+            status = "optimal"
+            break
+        threshold = upper / (1.0 + tol)
+        weak = np.flatnonzero(offsets < threshold)
+        weak = weak[np.argsort(offsets[weak])][:_FACETS_PER_ROUND]
+        normals = hull.equations[weak, :6]
+        values = space.support(normals)
+        i = int(np.argmin(values))
+        if values[i] < upper:
+            u, value, used = _descend(space, normals[i], float(values[i]), backend)
+            solves += used
+            u_best, upper = u, value
+            points = np.concatenate([points, _nearest_points(space, u_best)])
+        cutting = values > offsets[weak] + 1e-12 * upper
+        if not np.any(cutting):
+            break
+        points = np.concatenate([points, space.support_point(normals[cutting])])
+    lower = min(max(lower, 0.0), upper)
+    return EpsilonResult(upper, lower, upper, status, u_best, hull_size, solves)
+
+
+def _initial_points(space: WrenchSpace, u_best: np.ndarray, directions: np.ndarray):
+    """Support points of ``W``: around the weakest direction, along the axes, at samples."""
+    tangent = np.linalg.svd(u_best[None])[2][1:]  # (5, 6) orthonormal, orthogonal to u_best
+    stencil = []
+    for spread in _STENCIL_SPREADS:
+        stencil += [u_best + spread * t for t in tangent] + [u_best - spread * t for t in tangent]
+    stencil = np.array(stencil)
+    stencil /= np.linalg.norm(stencil, axis=1, keepdims=True)
+    probes = np.concatenate([stencil, np.eye(6), -np.eye(6), directions])
+    seeds = [space.support_point(probes)] + [np.array(_nearest_points(space, u_best))]
+    if space.norm == "L1":
+        seeds.append(np.zeros((1, 6)))
+    return np.concatenate(seeds)

@@ -1,0 +1,133 @@
+"""Classical polyhedral Ferrari–Canny epsilon: linearized cones, qhull, facet offsets.
+
+Each contact's unit-normal-force set ``E_i = {c_i + B_i v : ||v|| <= 1}`` is replaced by
+``edges`` of its boundary points (inscribed, so the polytope lies inside the exact wrench
+space and this epsilon never exceeds :func:`~softgrasp.quality.wrench_ball`'s):
+
+- hard contacts: ``v`` on a regular ``edges``-gon of the tangential circle (the usual
+  friction-cone edges ``n + mu·t_j``);
+- soft contacts: ``v`` on ``edges`` points of the unit sphere in ``(t1, t2, tau/en)``
+  (a Fibonacci lattice), so torsion is linearized together with friction, as GraspIt! does
+  with its friction ellipsoid, rather than bolted on as independent torsion columns;
+- frictionless contacts: the single wrench ``c_i``.
+
+Epsilon is read straight from qhull's facet equations (``normal·x + offset <= 0`` inside,
+unit normals), ``eps = min(-offset)``: no per-facet optimisation is needed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from softgrasp.quality.contact import (
+    unit_wrench_sets,
+    validate_center,
+    validate_contacts,
+    validate_torque_scale,
+)
+from softgrasp.quality.epsilon import NORMS
+
+_MAX_MINKOWSKI_POINTS = 200_000
+
+
+@dataclass(frozen=True)
+class PolyhedralResult:
+    """Outcome of :func:`ferrari_canny`.
+
+    Attributes
+    ----------
+    value : float
+        Epsilon of the linearized grasp (N, torques divided by ``torque_scale``); 0 when the
+        origin is not interior.
+    status : str
+        ``"optimal"`` or ``"not_force_closure"``.
+    facets : int
+        Facets of the hull.
+    points : int
+        Points handed to qhull.
+    """
+
+    value: float
+    status: str
+    facets: int
+    points: int
+
+
+def cone_directions(dimension: int, edges: int) -> np.ndarray:
+    """Unit vectors ``v`` (edges, 3) linearizing a contact's ``(t1, t2, tau/en)`` ball."""
+    if dimension == 1:
+        return np.zeros((1, 3))
+    if dimension == 3:
+        angles = 2.0 * np.pi * np.arange(edges) / edges
+        return np.stack([np.cos(angles), np.sin(angles), np.zeros(edges)], axis=1)
+    index = np.arange(edges) + 0.5
+    height = 1.0 - 2.0 * index / edges
+    radius = np.sqrt(np.maximum(0.0, 1.0 - height * height))
+    azimuth = np.pi * (1.0 + 5.0**0.5) * index
+    return np.stack([radius * np.cos(azimuth), radius * np.sin(azimuth), height], axis=1)
+
+
+def linearized_wrenches(contacts, center, torque_scale, edges):
+    """Per contact, the wrenches (m_i, 6) of the linearized unit-normal-force set."""
+    c, B = unit_wrench_sets(contacts, center, torque_scale)
+    return [c[i] + cone_directions(contact.cone_dimension, edges) @ B[i].T
+            for i, contact in enumerate(contacts)]
+
+
+def _hull_vertices(points: np.ndarray) -> np.ndarray:
+    try:
+        return points[ConvexHull(points).vertices]
+    except QhullError:
+        return points  # not full-dimensional yet: keep everything
+
+
+def ferrari_canny(contacts, center, torque_scale, norm="L1", edges=8):
+    """Polyhedral Ferrari–Canny epsilon with linearized friction cones (qhull).
+
+    Parameters
+    ----------
+    contacts : sequence of Contact
+    center : array_like, shape (3,)
+        Reference point of the torques (metres).
+    torque_scale : float
+        Length (metres) dividing the torques.
+    norm : {"L1", "Linf"}
+        Hull of the union (total normal force <= 1) or Minkowski sum (each <= 1).
+    edges : int
+        Boundary points per friction cone (>= 3); see the module docstring.
+
+    Returns
+    -------
+    PolyhedralResult
+    """
+    contacts = validate_contacts(contacts)
+    center = validate_center(center)
+    torque_scale = validate_torque_scale(torque_scale)
+    if norm not in NORMS:
+        raise ValueError(f"norm must be one of {NORMS}, got {norm!r}")
+    if isinstance(edges, bool) or not isinstance(edges, (int, np.integer)) or edges < 3:
+        raise ValueError(f"edges must be an integer >= 3, got {edges!r}")
+    sets = linearized_wrenches(contacts, center, torque_scale, int(edges))
+    if norm == "L1":
+        points = np.concatenate([np.zeros((1, 6))] + sets)
+    else:
+        points = np.zeros((1, 6))
+        for wrenches in sets:
+            summands = np.concatenate([np.zeros((1, 6)), wrenches])
+            if len(points) * len(summands) > _MAX_MINKOWSKI_POINTS:
+                raise ValueError(
+                    f"edges={edges} makes the Minkowski sum too large "
+                    f"({len(points) * len(summands)} points); use fewer edges or norm='L1'")
+            points = _hull_vertices((points[:, None, :] + summands[None]).reshape(-1, 6))
+    try:
+        hull = ConvexHull(points)
+    except QhullError:
+        return PolyhedralResult(0.0, "not_force_closure", 0, len(points))
+    offsets = -hull.equations[:, 6]
+    value = float(offsets.min())
+    if value <= 1e-12 * np.abs(points).max():
+        return PolyhedralResult(0.0, "not_force_closure", len(offsets), len(points))
+    return PolyhedralResult(value, "optimal", len(offsets), len(points))
