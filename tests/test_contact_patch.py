@@ -462,6 +462,8 @@ def test_other_bad_arguments_are_rejected():
         contact_patch(ELLIPSOID, {"center": [0, 0, 0]})
     with pytest.raises(ValueError, match="^mesh must be"):
         mesh_contact_patch(trimesh.Trimesh(), pad_above_tip())
+    with pytest.raises(ValueError, match="^interior applies to quadrics only"):
+        contact_patch(ellipsoid_mesh(1), pad_above_tip(), interior="negative")
 
 
 def test_region_objects_with_coefficients_are_accepted():

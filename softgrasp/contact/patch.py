@@ -165,6 +165,9 @@ def contact_patch(
         surface or an unknown ``interior``.
     """
     if hasattr(surface, "faces") and hasattr(surface, "vertices"):
+        if interior != "auto":
+            raise ValueError(f"interior applies to quadrics only (a mesh's face winding "
+                             f"defines its inside), got interior={interior!r} for a mesh")
         return mesh_contact_patch(surface, pad, depth, resolution,
                                   slide_to_contact=slide_to_contact, refine=refine)
     return quadric_contact_patch(surface, pad, depth, resolution,
