@@ -79,14 +79,14 @@ def _validate(contacts, wrench, center, objective, backend):
 
 
 @lru_cache(maxsize=256)
-def _structure(dimensions: tuple[int, ...], objective: str):
+def _structure(dimensions: tuple[int, ...], objective: str, equations: int = 6):
     """Row layout, cones and sparsity of the direct program for one cone-type signature."""
     k = len(dimensions)
     n = 4 * k + (objective != "sum_normal")
     t = 4 * k  # index of the epigraph / grip variable
     zero_rows, nonneg_rows, soc_blocks = [], [], []
     # Rows are recorded as (coefficient list [(col, value)], b-kind) with values filled later.
-    zero_rows.extend(("equilibrium", r) for r in range(6))
+    zero_rows.extend(("equilibrium", r) for r in range(equations))
     for i, dim in enumerate(dimensions):
         if dim == 1:
             zero_rows.extend(("fix", 4 * i + j) for j in (1, 2, 3))
@@ -137,15 +137,17 @@ def _structure(dimensions: tuple[int, ...], objective: str):
 
 def _solve_direct(contacts, maps, wrench, objective):
     dimensions = tuple(contact.cone_dimension for contact in contacts)
-    zero_rows, nonneg_rows, soc_blocks, m, n, q, solver = _structure(dimensions, objective)
+    equations = maps.shape[1]
+    zero_rows, nonneg_rows, soc_blocks, m, n, q, solver = _structure(dimensions, objective,
+                                                                     equations)
     k = len(contacts)
     t = 4 * k
     A = np.zeros((m, n))
     b = np.zeros(m)
-    A[:6, : 4 * k] = maps.transpose(1, 0, 2).reshape(6, 4 * k)
-    b[:6] = -wrench
-    row = 6
-    for kind, index in zero_rows[6:]:
+    A[:equations, : 4 * k] = maps.transpose(1, 0, 2).reshape(equations, 4 * k)
+    b[:equations] = -wrench
+    row = equations
+    for kind, index in zero_rows[equations:]:
         if kind == "fix":
             A[row, index] = 1.0
         else:  # grip: p_i - g = 0
@@ -210,6 +212,25 @@ def _solve_cvxpy(contacts, maps, wrench, objective):
     return status, float(problem.value), np.asarray(forces.value)
 
 
+def _independent_equations(contacts, maps, wrench):
+    """Keep only independent equilibrium equations; say whether ``wrench`` can be balanced.
+
+    With few or degenerate contacts (frictionless pads, collinear normals) some of the six
+    equations are dependent; interior-point solvers stall on such rank-deficient equalities,
+    so they are projected onto an orthonormal basis of the reachable wrenches first, and a
+    wrench with a component outside that range is infeasible by linear algebra alone.
+    """
+    free = [maps[i][:, :contact.cone_dimension] for i, contact in enumerate(contacts)]
+    basis, singular, _ = np.linalg.svd(np.concatenate(free, axis=1), full_matrices=False)
+    scale = max(singular[0], 1e-300)
+    basis = basis[:, singular > 1e-10 * scale]
+    if basis.shape[1] == 6:
+        return maps, wrench, True
+    outside = wrench - basis @ (basis.T @ wrench)
+    reachable = np.linalg.norm(outside) <= 1e-9 * max(1.0, np.linalg.norm(wrench))
+    return np.einsum("jr,kjc->krc", basis, maps), basis.T @ wrench, reachable
+
+
 def min_effort(contacts, wrench, center, objective="max_normal", backend="clarabel"):
     """Least effort with which the contacts resist an external wrench.
 
@@ -234,9 +255,13 @@ def min_effort(contacts, wrench, center, objective="max_normal", backend="clarab
         ``"infeasible"`` (or ``"solver_error: ..."``); solver trouble never raises.
     """
     contacts, wrench, center = _validate(contacts, wrench, center, objective, backend)
-    maps = wrench_maps(contacts, center, 1.0)
-    solve = _solve_direct if backend == "clarabel" else _solve_cvxpy
-    status, value, forces = solve(contacts, maps, wrench, objective)
+    maps, wrench, reachable = _independent_equations(contacts, wrench_maps(contacts, center, 1.0),
+                                                     wrench)
+    if reachable:
+        solve = _solve_direct if backend == "clarabel" else _solve_cvxpy
+        status, value, forces = solve(contacts, maps, wrench, objective)
+    else:
+        status, value, forces = "infeasible", np.nan, None
     if forces is None:
         forces = np.full((len(contacts), 4), np.nan)
     frames = np.stack([np.stack([c.t1, c.t2, c.normal]) for c in contacts])

@@ -71,8 +71,9 @@ class EpsilonResult:
         Certified bounds, ``lower <= eps <= upper`` and ``upper / lower - 1 <= tol`` when
         ``status == "optimal"``.
     status : str
-        ``"optimal"``, ``"not_force_closure"`` or ``"max_iterations"`` (the refinement
-        budget ran out; the bounds are still valid but wider than asked).
+        ``"optimal"``, ``"not_force_closure"``, ``"max_iterations"`` (the refinement
+        budget ran out; the bounds are still valid but wider than asked) or
+        ``"solver_error: ..."`` (the force-closure SOCP failed; ``value`` is NaN).
     direction : ndarray, shape (6,)
         A unit wrench direction ``u`` with ``h(u) = upper`` (the weakest direction).
     hull_vertices : int
@@ -363,6 +364,8 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
     singular = np.linalg.svd(generators, compute_uv=False)
     margin = _closure_margin(space, backend)
     solves = 1
+    if not np.isfinite(margin):
+        return EpsilonResult(np.nan, 0.0, upper, "solver_error: closure test", u_best, 0, solves)
     closed = singular[-1] > _RANK_TOLERANCE * singular[0] and margin > _CLOSURE_TOLERANCE
     if not closed:
         if singular[-1] <= _RANK_TOLERANCE * singular[0]:
