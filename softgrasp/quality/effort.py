@@ -18,6 +18,7 @@ Clarabel's sparse matrices directly from a pattern cached per structure (the fas
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -203,7 +204,9 @@ def _solve_cvxpy(contacts, maps, wrench, objective):
         effort = grip
     problem = cp.Problem(cp.Minimize(effort), constraints)
     try:
-        problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9)
+        with warnings.catch_warnings():  # an inaccurate solve is reported through the status
+            warnings.simplefilter("ignore")
+            problem.solve(solver=cp.CLARABEL, tol_gap_abs=1e-9, tol_gap_rel=1e-9, tol_feas=1e-9)
     except cp.error.SolverError as error:
         return f"solver_error: {error}", np.nan, None
     status = cvxpy_status_name(problem.status)
