@@ -1,0 +1,589 @@
+"""Compiled kernels: surface-moment shifts, the Taubin fit, and greedy face clustering.
+
+Every numba function of softgrasp lives in this one file on purpose: numba's on-disk
+cache is invalidated only when the file holding a function changes, not when a function
+it calls changes in another file, so kernels split across modules can silently run
+stale machine code. The public, documented entry points are re-exported by
+:mod:`softgrasp.moments`, :mod:`softgrasp.quadric` and :mod:`softgrasp.segmentation`.
+
+Conventions: the monomial vector is ``p = [x², y², z², xy, yz, zx, x, y, z, 1]``; moments
+of a surface piece are ``M = ∫ppᵀdA`` and ``V = ∫∇p∇pᵀdA`` (10×10), kept about the piece's
+area centroid (see :mod:`softgrasp.moments` for why).
+"""
+
+from __future__ import annotations
+
+import heapq
+
+import numpy as np
+from numba import njit, types
+from numba.typed import Dict, List
+
+N_MONOMIALS = 10
+PLANE = 0
+QUADRIC = 1
+
+# Data thinner than this fraction of its RMS radius (squared) is treated as exactly planar:
+# below it the reduced pencil is numerically singular.
+PLANAR_REL_TOL = 1e-10
+# A 4×4 homogeneous matrix whose third-largest |eigenvalue| is below this fraction of the
+# largest has rank ≤ 2: a pair of planes (real or imaginary) or a double plane.
+RANK_TOL = 1e-4
+
+
+# ---------------------------------------------------------------------------------------
+# Moments about a shifted origin: p(y + d) = T(d) p(y)
+# ---------------------------------------------------------------------------------------
+
+_T_COLS = np.array(
+    [[6, 9, -1], [7, 9, -1], [8, 9, -1], [6, 7, 9], [7, 8, 9], [6, 8, 9],
+     [9, -1, -1], [9, -1, -1], [9, -1, -1], [-1, -1, -1]],
+    dtype=np.int64,
+)
+
+
+@njit(cache=True)
+def shift_matrix(d):
+    """T(d) with p(y + d) = T(d) p(y), so moments about a new origin are T M Tᵀ."""
+    dx, dy, dz = d[0], d[1], d[2]
+    T = np.eye(N_MONOMIALS)
+    T[0, 6] = 2 * dx
+    T[0, 9] = dx * dx
+    T[1, 7] = 2 * dy
+    T[1, 9] = dy * dy
+    T[2, 8] = 2 * dz
+    T[2, 9] = dz * dz
+    T[3, 6] = dy
+    T[3, 7] = dx
+    T[3, 9] = dx * dy
+    T[4, 7] = dz
+    T[4, 8] = dy
+    T[4, 9] = dy * dz
+    T[5, 6] = dz
+    T[5, 8] = dx
+    T[5, 9] = dz * dx
+    T[6, 9] = dx
+    T[7, 9] = dy
+    T[8, 9] = dz
+    return T
+
+
+@njit(cache=True)
+def _t_values(d):
+    dx, dy, dz = d[0], d[1], d[2]
+    v = np.zeros((10, 3))
+    v[0, 0], v[0, 1] = 2 * dx, dx * dx
+    v[1, 0], v[1, 1] = 2 * dy, dy * dy
+    v[2, 0], v[2, 1] = 2 * dz, dz * dz
+    v[3, 0], v[3, 1], v[3, 2] = dy, dx, dx * dy
+    v[4, 0], v[4, 1], v[4, 2] = dz, dy, dy * dz
+    v[5, 0], v[5, 1], v[5, 2] = dz, dx, dz * dx
+    v[6, 0], v[7, 0], v[8, 0] = dx, dy, dz
+    return v
+
+
+@njit(cache=True)
+def _add_shifted(out, M, d):
+    """out += T(d) M T(d)ᵀ, exploiting the sparsity of T."""
+    v = _t_values(d)
+    cols = _T_COLS
+    tm = M.copy()
+    for i in range(10):
+        for r in range(3):
+            k = cols[i, r]
+            if k < 0:
+                break
+            c = v[i, r]
+            for j in range(10):
+                tm[i, j] += c * M[k, j]
+    res = tm.copy()
+    for j in range(10):
+        for r in range(3):
+            k = cols[j, r]
+            if k < 0:
+                break
+            c = v[j, r]
+            for i in range(10):
+                res[i, j] += c * tm[i, k]
+    out += res
+
+
+@njit(cache=True)
+def union_moments_about_first(area_a, centroid_a, M_a, V_a, area_b, centroid_b, M_b, V_b):
+    """Moments of the union about ``centroid_a`` (half the work of :func:`merge_moments`).
+
+    Good for evaluating a candidate merge; a merged cluster that is kept is stored about
+    its own centroid with :func:`merge_moments`.
+    """
+    M = M_a.copy()
+    V = V_a.copy()
+    d = centroid_b - centroid_a
+    _add_shifted(M, M_b, d)
+    _add_shifted(V, V_b, d)
+    return area_a + area_b, M, V
+
+
+@njit(cache=True)
+def merge_moments(area_a, centroid_a, M_a, V_a, area_b, centroid_b, M_b, V_b):
+    """Moments of the union of two disjoint surface pieces, about its area centroid."""
+    area = area_a + area_b
+    centroid = (area_a * centroid_a + area_b * centroid_b) / area
+    M = np.zeros((N_MONOMIALS, N_MONOMIALS))
+    V = np.zeros((N_MONOMIALS, N_MONOMIALS))
+    _add_shifted(M, M_a, centroid_a - centroid)
+    _add_shifted(M, M_b, centroid_b - centroid)
+    _add_shifted(V, V_a, centroid_a - centroid)
+    _add_shifted(V, V_b, centroid_b - centroid)
+    return area, centroid, M, V
+
+
+# ---------------------------------------------------------------------------------------
+# Taubin fit of one piece
+# ---------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _cholesky(A):
+    n = A.shape[0]
+    L = np.zeros_like(A)
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
+            return L, False
+        L[j, j] = np.sqrt(s)
+        for i in range(j + 1, n):
+            t = A[i, j]
+            for k in range(j):
+                t -= L[i, k] * L[j, k]
+            L[i, j] = t / L[j, j]
+    return L, True
+
+
+@njit(cache=True)
+def _forward(L, B):
+    """Solve L X = B for lower-triangular L."""
+    n = L.shape[0]
+    X = np.empty_like(B)
+    for c in range(B.shape[1]):
+        for i in range(n):
+            t = B[i, c]
+            for k in range(i):
+                t -= L[i, k] * X[k, c]
+            X[i, c] = t / L[i, i]
+    return X
+
+
+@njit(cache=True)
+def _congruence(L, N):
+    """K = L⁻¹ N L⁻ᵀ for symmetric N and lower-triangular L, symmetrised."""
+    n = L.shape[0]
+    X = np.empty((n, n))  # X = L⁻¹ N, by columns
+    for c in range(n):
+        for i in range(n):
+            t = N[i, c]
+            for k in range(i):
+                t -= L[i, k] * X[k, c]
+            X[i, c] = t / L[i, i]
+    # K = L⁻¹ Xᵀ by forward substitution, column by column; entries above the diagonal
+    # come from earlier columns by symmetry, so only the lower triangle is solved for.
+    K = np.empty((n, n))
+    for c in range(n):
+        for i in range(c, n):
+            t = X[c, i]
+            for k in range(i):
+                t -= L[i, k] * (K[c, k] if k < c else K[k, c])
+            K[i, c] = t / L[i, i]
+    for c in range(n):
+        for i in range(c + 1, n):
+            K[c, i] = K[i, c]
+    return K
+
+
+@njit(cache=True)
+def _backward_t(L, y):
+    """Solve Lᵀ x = y for lower-triangular L."""
+    n = L.shape[0]
+    x = np.empty_like(y)
+    for i in range(n - 1, -1, -1):
+        t = y[i]
+        for k in range(i + 1, n):
+            t -= L[k, i] * x[k]
+        x[i] = t / L[i, i]
+    return x
+
+
+@njit(cache=True)
+def _dot(a, b):
+    # Explicit loops: for length-9 vectors a BLAS call costs more than the arithmetic.
+    s = 0.0
+    for i in range(a.shape[0]):
+        s += a[i] * b[i]
+    return s
+
+
+@njit(cache=True)
+def _quad(A, x):
+    s = 0.0
+    n = x.shape[0]
+    for i in range(n):
+        t = 0.0
+        for j in range(n):
+            t += A[i, j] * x[j]
+        s += x[i] * t
+    return s
+
+
+@njit(cache=True)
+def jacobi_eigh(A, tol=1e-32):
+    """Eigen-decomposition of a small symmetric matrix by cyclic Jacobi rotations.
+
+    Returns ascending eigenvalues and the eigenvectors as columns. For the 3×3 and 4×4
+    matrices here it is several times faster than a LAPACK call from compiled code, and
+    accurate to the last digits for small eigenvalues.
+    """
+    n = A.shape[0]
+    a = A.copy()
+    v = np.eye(n)
+    for _ in range(30):
+        off = 0.0
+        diag = 0.0
+        for p in range(n):
+            diag += a[p, p] * a[p, p]
+            for q in range(p + 1, n):
+                off += a[p, q] * a[p, q]
+        if off <= tol * (diag + off):
+            break
+        for p in range(n - 1):
+            for q in range(p + 1, n):
+                apq = a[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (a[q, q] - a[p, p]) / (2.0 * apq)
+                t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                if theta < 0:
+                    t = -t
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(n):
+                    akp = a[k, p]
+                    akq = a[k, q]
+                    a[k, p] = c * akp - s * akq
+                    a[k, q] = s * akp + c * akq
+                for k in range(n):
+                    apk = a[p, k]
+                    aqk = a[q, k]
+                    a[p, k] = c * apk - s * aqk
+                    a[q, k] = s * apk + c * aqk
+                for k in range(n):
+                    vkp = v[k, p]
+                    vkq = v[k, q]
+                    v[k, p] = c * vkp - s * vkq
+                    v[k, q] = s * vkp + c * vkq
+    w = np.empty(n)
+    for i in range(n):
+        w[i] = a[i, i]
+    order = np.argsort(w)
+    return w[order], v[:, order]
+
+
+@njit(cache=True)
+def homogeneous_matrix(a):
+    """The symmetric 4×4 matrix H with f(x) = [x, 1] H [x, 1]ᵀ."""
+    H = np.empty((4, 4))
+    H[0, 0] = a[0]
+    H[1, 1] = a[1]
+    H[2, 2] = a[2]
+    H[3, 3] = a[9]
+    H[0, 1] = H[1, 0] = 0.5 * a[3]
+    H[1, 2] = H[2, 1] = 0.5 * a[4]
+    H[0, 2] = H[2, 0] = 0.5 * a[5]
+    H[0, 3] = H[3, 0] = 0.5 * a[6]
+    H[1, 3] = H[3, 1] = 0.5 * a[7]
+    H[2, 3] = H[3, 2] = 0.5 * a[8]
+    return H
+
+
+@njit(cache=True)
+def _rank_at_most_two(a, rank_tol):
+    # Only magnitudes to a few digits matter here.
+    ev = np.abs(jacobi_eigh(homogeneous_matrix(a), 1e-16)[0])
+    ev.sort()
+    return ev[1] <= rank_tol * ev[3]
+
+
+@njit(cache=True)
+def _smallest_eigvec(K, G, deflate, n_deflate, max_iter):
+    """Inverse iteration for the smallest eigenvector of K, orthogonal to ``deflate``.
+
+    G is the Cholesky factor of K + δI. The caller uses the Rayleigh quotient ρ, whose
+    error after k steps is Σ_j c_j²(λ_j − λ₁) with c_j ∝ (λ₁/λ_j)^k: about 2 % of λ₁ in
+    the worst case of nearly equal eigenvalues for k = 10, and far less elsewhere --
+    ample for ordering merges. A zero eigenvalue (the plane pair through two triangles)
+    converges in one step, so deflating it is accurate.
+    """
+    n = K.shape[0]
+    y = np.empty(n)
+    z = np.empty(n)
+    for i in range(n):
+        y[i] = np.sin(1.0 + 1.7 * i)  # a fixed generic start keeps results deterministic
+    rho_old = np.inf
+    for _ in range(max_iter):
+        for r in range(n_deflate):
+            c = _dot(y, deflate[r])
+            for i in range(n):
+                y[i] -= c * deflate[r, i]
+        # z = (G Gᵀ)⁻¹ y, in place.
+        for i in range(n):
+            t = y[i]
+            for k in range(i):
+                t -= G[i, k] * z[k]
+            z[i] = t / G[i, i]
+        for i in range(n - 1, -1, -1):
+            t = z[i]
+            for k in range(i + 1, n):
+                t -= G[k, i] * z[k]
+            z[i] = t / G[i, i]
+        for r in range(n_deflate):
+            c = _dot(z, deflate[r])
+            for i in range(n):
+                z[i] -= c * deflate[r, i]
+        nz = np.sqrt(_dot(z, z))
+        for i in range(n):
+            y[i] = z[i] / nz
+        rho = _quad(K, y)
+        if abs(rho - rho_old) <= 1e-9 * abs(rho) + 1e-300:
+            break
+        rho_old = rho
+    return y
+
+
+@njit(cache=True)
+def fit_moments(M, V, area, rank_tol=RANK_TOL, exact=True):
+    """Taubin fit of one surface piece from its moments about its area centroid.
+
+    Parameters
+    ----------
+    M, V : (10, 10) arrays
+        Moments about the piece's area centroid (see :mod:`softgrasp.moments`).
+    area : float
+    rank_tol : float
+        Rank-≤2 test for rejecting plane-pair solutions.
+    exact : bool
+        True: dense eigen-decomposition of the reduced pencil (LAPACK). False: inverse
+        iteration with deflation, several times faster, used for the clustering's merge
+        costs; it gives the same error wherever the smallest eigenvalue is separated
+        from the next, and an equally small Rayleigh quotient where it is not.
+
+    Returns
+    -------
+    kind : int
+        ``PLANE`` when the data is numerically planar or no non-degenerate quadric
+        fits better than the best plane, else ``QUADRIC``.
+    error : float
+        Fit error λ of the chosen kind (mean squared distance, in the moments' units²).
+    plane_error : float
+        λ of the best plane (the smallest variance of the area distribution).
+    coefficients : (10,) array
+        The chosen surface in coordinates relative to the centroid, unit norm.
+    """
+    # Second-moment matrix of the area distribution about the centroid.
+    cov = np.empty((3, 3))
+    cov[0, 0] = M[0, 9]
+    cov[1, 1] = M[1, 9]
+    cov[2, 2] = M[2, 9]
+    cov[0, 1] = cov[1, 0] = M[3, 9]
+    cov[1, 2] = cov[2, 1] = M[4, 9]
+    cov[0, 2] = cov[2, 0] = M[5, 9]
+    mean = np.array([M[6, 9], M[7, 9], M[8, 9]]) / area
+    cov = cov / area - np.outer(mean, mean)
+    w3, v3 = jacobi_eigh(cov)
+    plane_error = max(w3[0], 0.0)
+    normal = v3[:, 0].copy()
+    plane = np.zeros(10)
+    plane[6:9] = normal
+    plane[9] = -_dot(normal, mean)
+    radius2 = w3[0] + w3[1] + w3[2]
+    if not radius2 > 0.0 or plane_error <= PLANAR_REL_TOL * radius2:
+        return PLANE, plane_error, plane_error, plane
+
+    # Scale to unit RMS radius: p(s·w) = D p(w), so the pencil in w is D M D, s⁻²·D V D.
+    s = np.sqrt(radius2)
+    d = np.empty(10)
+    d[:6] = s * s
+    d[6:9] = s
+    d[9] = 1.0
+    Ms = np.empty((10, 10))
+    Vs = np.empty((9, 9))
+    for i in range(10):
+        for j in range(10):
+            Ms[i, j] = M[i, j] / (d[i] * d[j] * area)
+    for i in range(9):
+        for j in range(9):
+            Vs[i, j] = V[i, j] * s * s / (d[i] * d[j] * area)
+    m2 = Ms[:9, 9].copy()
+    m3 = Ms[9, 9]
+    N = Ms[:9, :9] - np.outer(m2, m2) / m3
+    L, ok = _cholesky(Vs)
+    if not ok:
+        return PLANE, plane_error, plane_error, plane
+    K = _congruence(L, N)
+    best = plane
+    best_error = plane_error
+    kind = PLANE
+    a = np.empty(10)
+    Y = np.zeros((9, 9))
+    G = np.zeros((9, 9))
+    deflate = np.zeros((9, 9))
+    if exact:
+        _, Y = np.linalg.eigh(K)
+    else:
+        G, ok = _cholesky(K + (1e-13 * np.trace(K) + 1e-300) * np.eye(9))
+        if not ok:
+            _, Y = np.linalg.eigh(K)
+            exact = True
+    for j in range(9):
+        if exact:
+            y = Y[:, j].copy()
+        else:
+            y = _smallest_eigvec(K, G, deflate, j, 10)
+            deflate[j] = y
+        at = _backward_t(L, y)
+        a[:9] = at
+        a[9] = -_dot(m2, at) / m3
+        if _rank_at_most_two(a, rank_tol):
+            continue
+        # Recompute the Rayleigh quotient: cheaper to trust than the eigenvalue order.
+        lam = max(_quad(Ms, a) / _quad(Vs, at), 0.0) * s * s
+        if lam < best_error:
+            # Back to unscaled centroid coordinates: f(x) = a·p(x/s) = (a/D)·p(x).
+            best = a / d
+            best = best / np.sqrt(_dot(best, best))
+            best_error = lam
+            kind = QUADRIC
+        break
+    return kind, best_error, plane_error, best
+
+
+@njit(cache=True)
+def translate_coefficients(a, origin):
+    """Coefficients of the same surface in coordinates relative to ``origin``.
+
+    ``a`` describes f in coordinates y = x − c; the result describes it in x − origin.
+    Since p(y) = p((x − origin) + (origin − c)) = T(origin − c) p(x − origin), the new
+    coefficients are T(origin − c)ᵀ a, here with ``origin`` given relative to c.
+    """
+    return shift_matrix(-origin).T @ a
+
+
+# ---------------------------------------------------------------------------------------
+# Greedy clustering (Garland et al. 2001) over the dual graph
+# ---------------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def _cost(i, j, border, area, centroid, M, V, perimeter, floor, shape_weight, rank_tol):
+    # Candidate costs use moments about the larger cluster's centroid: one shift, not two.
+    if area[j] > area[i]:
+        i, j = j, i
+    a, Mm, Vm = union_moments_about_first(area[i], centroid[i], M[i], V[i],
+                                          area[j], centroid[j], M[j], V[j])
+    _, lam, _, _ = fit_moments(Mm, Vm, a, rank_tol, False)
+    p = perimeter[i] + perimeter[j] - 2.0 * border
+    irregularity = p * p / (4.0 * np.pi * a)
+    # Primary key: the fit error, with everything below the tie floor equal. Secondary:
+    # among ties, the smallest and most compact union first.
+    return max(lam, floor), a * (1.0 + shape_weight * max(irregularity - 1.0, 0.0)), lam
+
+
+@njit(cache=True)
+def init_state(n_faces, edge_a, edge_b, edge_len, area, centroid, M, V, perimeter,
+               floor, shape_weight, rank_tol):
+    """Adjacency (node -> {neighbour: shared border length}) and the initial heap."""
+    adjacency = List()
+    for _ in range(2 * n_faces):
+        adjacency.append(Dict.empty(key_type=types.int64, value_type=types.float64))
+    heap = List()
+    heap.append((0.0, 0.0, 0.0, np.int64(0), np.int64(0)))
+    heap.pop()
+    for e in range(len(edge_a)):
+        i, j = edge_a[e], edge_b[e]
+        if i == j:
+            continue
+        if j in adjacency[i]:
+            adjacency[i][j] += edge_len[e]
+            adjacency[j][i] += edge_len[e]
+        else:
+            adjacency[i][j] = edge_len[e]
+            adjacency[j][i] = edge_len[e]
+    for i in range(n_faces):
+        for j, border in adjacency[i].items():
+            if j > i:
+                key, tie, lam = _cost(i, j, border, area, centroid, M, V, perimeter,
+                                      floor, shape_weight, rank_tol)
+                heap.append((key, tie, lam, np.int64(i), np.int64(j)))
+    heapq.heapify(heap)
+    return adjacency, heap
+
+
+@njit(cache=True)
+def run(heap, adjacency, n_faces, area, centroid, M, V, perimeter, alive,
+        merge_left, merge_right, merge_error, counters,
+        max_error, floor, shape_weight, rank_tol, max_steps):
+    """Perform up to ``max_steps`` merges; returns True when clustering has finished.
+
+    ``counters[0]`` is the number of merges done so far, ``counters[1]`` the number of
+    merge costs evaluated after the initial ones. Clustering finishes when the
+    queue is empty or the cheapest valid merge has a fit error above ``max_error``.
+    """
+    steps = 0
+    while len(heap) > 0:
+        if steps >= max_steps:
+            return False
+        key, tie, lam, i, j = heapq.heappop(heap)
+        if not (alive[i] and alive[j]):
+            continue
+        if lam > max_error:
+            heapq.heappush(heap, (key, tie, lam, i, j))
+            return True
+        k = counters[0]
+        new = n_faces + k
+        a, c, Mm, Vm = merge_moments(area[i], centroid[i], M[i], V[i],
+                                     area[j], centroid[j], M[j], V[j])
+        area[new] = a
+        centroid[new] = c
+        M[new] = Mm
+        V[new] = Vm
+        border_ij = adjacency[i][j]
+        perimeter[new] = perimeter[i] + perimeter[j] - 2.0 * border_ij
+        alive[i] = False
+        alive[j] = False
+        alive[new] = True
+        merge_left[k] = i
+        merge_right[k] = j
+        merge_error[k] = lam
+        counters[0] = k + 1
+        steps += 1
+        nbrs = adjacency[new]
+        for old in (i, j):
+            for n, border in adjacency[old].items():
+                if n == i or n == j:
+                    continue
+                if n in nbrs:
+                    nbrs[n] += border
+                else:
+                    nbrs[n] = border
+            adjacency[old].clear()
+        counters[1] += len(nbrs)
+        for n, border in nbrs.items():
+            d = adjacency[n]
+            if i in d:
+                d.pop(i)
+            if j in d:
+                d.pop(j)
+            d[new] = border
+            key2, tie2, lam2 = _cost(new, n, border, area, centroid, M, V, perimeter,
+                                     floor, shape_weight, rank_tol)
+            heapq.heappush(heap, (key2, tie2, lam2, np.int64(new), np.int64(n)))
+    return True

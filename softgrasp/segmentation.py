@@ -1,0 +1,440 @@
+"""Hierarchical decomposition of a mesh into quadric surface regions.
+
+Greedy face clustering after Garland et al. (2001): every face starts as a cluster; the
+merge of two adjacent clusters whose union fits a quadric best (smallest Taubin error,
+paper Sec. IV-B) is done first, its costs to the neighbours are recomputed, and merging
+stops when the cheapest merge's fit error exceeds the threshold. The sequence of merges
+is a binary tree; because the greedy order does not depend on the threshold, the
+segmentation at any smaller threshold is a prefix of it, read off without recomputing
+(:meth:`Segmentation.at`).
+
+Ties. On an exact quadric, or on a plane, every small merge fits (almost) perfectly, and
+the order among those ties decides the shape of the regions; ordered by rounding noise
+they grow ragged. Two measures keep them compact: fit errors below a floor (a relative
+distance of 1e-6 of the object's size) count as equal, and the queue key multiplies the
+fit error by ``1 + shape_weight·(γ − 1)`` with γ = perimeter²/(4π·area) of the merged
+cluster (Garland's shape term; γ = 1 for a disc). The stopping test uses the pure fit
+error, so the threshold keeps its meaning: a mean squared distance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+
+from . import _kernels
+from .mesh import LoadedMesh, load_mesh
+from .moments import triangle_moments
+from .quadric import (
+    ELLIPSOID,
+    ELLIPTIC_CYLINDER,
+    PLANE,
+    PLANE_TYPE,
+    RANK_TOL,
+    QuadricShape,
+    _plane_frame,
+    classify_quadric,
+    fit_moments,
+    principal_curvatures_at_tips,
+    transform_coefficients,
+)
+
+DEFAULT_RELATIVE_THRESHOLD = 2e-3
+"""Default threshold as an RMS distance relative to the object's half-diagonal."""
+ERROR_FLOOR = 1e-12
+"""Fit errors below this (normalised units², i.e. 1e-6 of the half-diagonal) are ties."""
+
+
+@dataclass(frozen=True)
+class DecompositionParams:
+    """Parameters of :func:`decompose`.
+
+    Attributes
+    ----------
+    threshold : float or None
+        Largest fit error (mean squared distance, in the input's units squared) of a merge.
+        None: ``(2e-3 · half-diagonal)²``.
+    shape_weight : float
+        Weight of the compactness term that orders tied merges (0 disables it).
+    tie_fraction : float
+        Merges whose fit error is below this fraction of the threshold count as equally
+        good; among them the smallest, most compact union goes first.
+    plane_ratio : float
+        A region is a plane when the best plane's error is within this factor of the
+        best quadric's.
+    flat_tol : float
+        Flatness tolerance of the canonical form (see
+        :func:`softgrasp.quadric.classify_quadric`).
+    rank_tol : float
+        Rank test that rejects plane-pair fits.
+    """
+
+    threshold: float | None = None
+    shape_weight: float = 1.0
+    tie_fraction: float = 0.05
+    plane_ratio: float = 2.0
+    flat_tol: float = 0.005
+    rank_tol: float = RANK_TOL
+
+    def __post_init__(self):
+        t = self.threshold
+        if t is not None and not (np.isfinite(t) and t > 0):
+            raise ValueError(f"threshold: must be a positive number, got {t!r}")
+        for name in ("shape_weight", "tie_fraction", "plane_ratio", "flat_tol", "rank_tol"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"{name}: must be a non-negative number, got {v!r}")
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One quadric region. Lengths in metres (the internal unit).
+
+    Attributes
+    ----------
+    id : int
+        Index in :attr:`Segmentation.segments` (regions sorted by area, largest first).
+    type : str
+        ``"ellipsoid"``, ``"elliptic_cylinder"``, ``"plane"`` or another quadric type
+        (see :class:`softgrasp.quadric.QuadricShape`).
+    center : (3,) array
+    axes : (3, 3) array
+        Rows are unit vectors, right-handed, sorted by semi-axis (shortest first); a
+        cylinder's generatrix last, a plane's normal first.
+    semi_axes : (3,) array
+        NaN where undefined (a cylinder's generatrix, planes, paraboloids).
+    tip_curvatures : (3, 2) array
+        Principal curvatures (1/m) at the tips of each axis; NaN where there is no tip.
+    area : float
+        m².
+    fit_error : float
+        Taubin error of the region's fit: a mean squared distance, m².
+    plane_error : float
+        Mean squared distance to the best plane, m².
+    face_count : int
+    faces : (face_count,) int array
+        Indices into the mesh's faces.
+    coefficients : (10,) array
+        Quadric coefficients in world coordinates (metres), unit norm, order of Eq. 1.
+    extent : (3,) array
+        Length of the region along each axis, m (for a cylinder the last entry is the
+        length l between its end faces).
+    """
+
+    id: int
+    type: str
+    center: np.ndarray
+    axes: np.ndarray
+    semi_axes: np.ndarray
+    tip_curvatures: np.ndarray
+    area: float
+    fit_error: float
+    plane_error: float
+    face_count: int
+    faces: np.ndarray
+    coefficients: np.ndarray
+    extent: np.ndarray
+
+    @property
+    def is_graspable_type(self) -> bool:
+        return self.type in (ELLIPSOID, ELLIPTIC_CYLINDER)
+
+
+@dataclass(frozen=True)
+class MergeTree:
+    """The full merge sequence, enough to cut the hierarchy at any smaller threshold.
+
+    Merge ``k`` joins nodes ``left[k]`` and ``right[k]`` into node ``n_faces + k``; faces
+    are nodes ``0..n_faces-1``. ``error[k]`` is the fit error (m²) of the merged cluster.
+    Node moments are kept (normalised frame) so any node's fit is immediate.
+    """
+
+    n_faces: int
+    left: np.ndarray
+    right: np.ndarray
+    error: np.ndarray
+    threshold: float
+    origin: np.ndarray = field(repr=False)
+    scale: float = field(repr=False)
+    node_area: np.ndarray = field(repr=False)
+    node_centroid: np.ndarray = field(repr=False)
+    node_M: np.ndarray = field(repr=False)
+    node_V: np.ndarray = field(repr=False)
+
+    def n_merges_at(self, threshold: float) -> int:
+        """Number of merges the greedy process makes with this threshold (m²)."""
+        if threshold > self.threshold * (1 + 1e-12):
+            raise ValueError(
+                f"threshold: {threshold!r} exceeds the threshold the tree was built with "
+                f"({self.threshold!r}); decompose again with the larger one"
+            )
+        over = np.flatnonzero(self.error > threshold)
+        return int(over[0]) if len(over) else len(self.error)
+
+    def face_roots(self, n_merges: int) -> np.ndarray:
+        """Root node of every face after the first ``n_merges`` merges."""
+        n = self.n_faces
+        parent = np.arange(n + n_merges)
+        new = np.arange(n, n + n_merges)
+        parent[self.left[:n_merges]] = new
+        parent[self.right[:n_merges]] = new
+        while True:
+            nxt = parent[parent]
+            if np.array_equal(nxt, parent):
+                break
+            parent = nxt
+        return parent[:n]
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """Result of :func:`decompose`.
+
+    Attributes
+    ----------
+    loaded : LoadedMesh
+    segments : list of Segment
+        Sorted by area, largest first.
+    face_labels : (F,) int array
+        Segment id of every face.
+    threshold : float
+        Threshold used, m².
+    params : DecompositionParams
+    tree : MergeTree
+    """
+
+    loaded: LoadedMesh
+    segments: list
+    face_labels: np.ndarray
+    threshold: float
+    params: DecompositionParams
+    tree: MergeTree
+
+    @property
+    def mesh(self) -> trimesh.Trimesh:
+        return self.loaded.mesh
+
+    def at(self, threshold: float) -> Segmentation:
+        """The segmentation at a smaller threshold (input units²), read from the tree."""
+        t = _check_threshold(threshold) * self.loaded.scale**2
+        return _segments_from_tree(self.loaded, self.tree, t, self.params)
+
+    def by_type(self, kind: str) -> list:
+        return [s for s in self.segments if s.type == kind]
+
+
+def _check_threshold(threshold) -> float:
+    try:
+        t = float(threshold)
+    except (TypeError, ValueError):
+        raise ValueError(f"threshold: must be a positive number, got {threshold!r}") from None
+    if not (np.isfinite(t) and t > 0):
+        raise ValueError(f"threshold: must be a positive number, got {threshold!r}")
+    return t
+
+
+def dual_edges(mesh: trimesh.Trimesh):
+    """Pairs of faces sharing an edge, with the shared edge's length.
+
+    Every pair of faces on an edge is connected, so non-manifold edges (three or more
+    faces) join their faces too instead of being dropped.
+
+    Returns
+    -------
+    face_a, face_b : (E,) int arrays
+    length : (E,) float array
+    """
+    edges = mesh.edges_sorted
+    edge_face = mesh.edges_face
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    e = edges[order]
+    f = edge_face[order]
+    starts = np.flatnonzero(np.r_[True, np.any(e[1:] != e[:-1], axis=1)])
+    counts = np.diff(np.r_[starts, len(e)])
+    two = starts[counts == 2]
+    fa, fb = [f[two]], [f[two + 1]]
+    elen = [np.linalg.norm(mesh.vertices[e[two, 0]] - mesh.vertices[e[two, 1]], axis=1)]
+    for s, c in zip(starts[counts > 2], counts[counts > 2], strict=True):
+        ii, jj = np.triu_indices(c, 1)
+        fa.append(f[s + ii])
+        fb.append(f[s + jj])
+        elen.append(
+            np.full(len(ii), np.linalg.norm(mesh.vertices[e[s, 0]] - mesh.vertices[e[s, 1]]))
+        )
+    return np.concatenate(fa), np.concatenate(fb), np.concatenate(elen)
+
+
+def build_merge_tree(
+    mesh: trimesh.Trimesh,
+    threshold: float,
+    params: DecompositionParams,
+    progress: bool = False,
+) -> MergeTree:
+    """Run the greedy clustering on a mesh in metres up to ``threshold`` (m²)."""
+    vertices = mesh.vertices
+    origin = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    scale = 0.5 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
+    if not scale > 0:
+        raise ValueError(f"mesh: all vertices coincide (size {scale!r})")
+    tri = (vertices[mesh.faces] - origin) / scale
+    n = len(tri)
+    area, centroid, M, V = triangle_moments(tri)
+    fa, fb, elen = dual_edges(mesh)
+    elen = elen / scale
+    face_perimeter = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).sum(axis=1)
+
+    n_nodes = 2 * n
+    node_area = np.zeros(n_nodes)
+    node_centroid = np.zeros((n_nodes, 3))
+    node_M = np.zeros((n_nodes, 10, 10))
+    node_V = np.zeros((n_nodes, 10, 10))
+    perimeter = np.zeros(n_nodes)
+    alive = np.zeros(n_nodes, dtype=np.bool_)
+    node_area[:n], node_centroid[:n], node_M[:n], node_V[:n] = area, centroid, M, V
+    perimeter[:n] = face_perimeter
+    alive[:n] = True
+    t_norm = threshold / scale**2
+    floor = max(ERROR_FLOOR, params.tie_fraction * t_norm)
+    args = (floor, params.shape_weight, params.rank_tol)
+    adjacency, heap = _kernels.init_state(
+        n, fa.astype(np.int64), fb.astype(np.int64), elen, node_area, node_centroid,
+        node_M, node_V, perimeter, *args,
+    )
+    left = np.zeros(max(n - 1, 0), dtype=np.int64)
+    right = np.zeros_like(left)
+    error = np.zeros(len(left))
+    counters = np.zeros(2, dtype=np.int64)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(left), desc="clustering faces", unit="merge", leave=False)
+    done = False
+    while not done:
+        done = _kernels.run(
+            heap, adjacency, n, node_area, node_centroid, node_M, node_V, perimeter, alive,
+            left, right, error, counters, t_norm, *args, 5000,
+        )
+        if bar is not None:
+            bar.update(int(counters[0]) - bar.n)
+    if bar is not None:
+        bar.close()
+    k = int(counters[0])
+    used = n + k
+    return MergeTree(
+        n_faces=n,
+        left=left[:k].copy(),
+        right=right[:k].copy(),
+        error=error[:k] * scale**2,
+        threshold=threshold,
+        origin=origin,
+        scale=scale,
+        node_area=node_area[:used],
+        node_centroid=node_centroid[:used],
+        node_M=node_M[:used],
+        node_V=node_V[:used],
+    )
+
+
+def decompose(
+    source,
+    units: str | None = None,
+    threshold: float | None = None,
+    params: DecompositionParams | None = None,
+    progress: bool = False,
+) -> Segmentation:
+    """Decompose a mesh into quadric regions.
+
+    Parameters
+    ----------
+    source : path, built-in object name, trimesh.Trimesh or LoadedMesh
+    units : {'m', 'cm', 'mm'}, optional
+        Units of the input (see :func:`softgrasp.mesh.load_mesh`).
+    threshold : float, optional
+        Largest fit error of a merge, as a mean squared distance in the input's units
+        squared; overrides ``params.threshold``.
+    params : DecompositionParams, optional
+    progress : bool
+        Show a progress bar while clustering.
+
+    Returns
+    -------
+    Segmentation
+    """
+    loaded = source if isinstance(source, LoadedMesh) else load_mesh(source, units)
+    params = params or DecompositionParams()
+    if threshold is not None:
+        params = dataclasses.replace(params, threshold=_check_threshold(threshold))
+    mesh = loaded.mesh
+    if params.threshold is None:
+        half_diagonal = 0.5 * float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
+        t = (DEFAULT_RELATIVE_THRESHOLD * half_diagonal) ** 2
+    else:
+        t = params.threshold * loaded.scale**2
+    tree = build_merge_tree(mesh, t, params, progress=progress)
+    return _segments_from_tree(loaded, tree, t, params)
+
+
+def _segments_from_tree(loaded, tree: MergeTree, threshold: float, params) -> Segmentation:
+    mesh = loaded.mesh
+    roots = tree.face_roots(tree.n_merges_at(threshold))
+    uniq, inverse = np.unique(roots, return_inverse=True)
+    areas = tree.node_area[uniq] * tree.scale**2
+    order = np.argsort(-areas, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(len(order))
+    labels = rank[inverse]
+    faces_by_label = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[faces_by_label], np.arange(len(uniq) + 1))
+    segments = []
+    for sid, node in enumerate(uniq[order]):
+        faces = faces_by_label[bounds[sid] : bounds[sid + 1]]
+        segments.append(_fit_segment(sid, node, faces, mesh, tree, params))
+    return Segmentation(loaded, segments, labels, threshold, params, tree)
+
+
+def _fit_segment(sid, node, faces, mesh, tree: MergeTree, params) -> Segment:
+    s = tree.scale
+    kind, err, plane_err, a_local = fit_moments(
+        tree.node_M[node], tree.node_V[node], tree.node_area[node], params.rank_tol
+    )
+    # a_local is in normalised coordinates about the node centroid: x = c_world + s·y.
+    c_world = tree.origin + s * tree.node_centroid[node]
+    coefficients = transform_coefficients(a_local, c_world, s)
+    points = mesh.vertices[np.unique(mesh.faces[faces])]
+    if kind == PLANE or plane_err <= params.plane_ratio * err:
+        shape = _plane_shape(points)
+    else:
+        shape = classify_quadric(coefficients, points, flat_tol=params.flat_tol)
+    if shape.type == PLANE_TYPE:
+        # A plane's own fit: the coefficients of its plane, not of the quadric.
+        centroid = points.mean(axis=0)
+        n = shape.axes[0]
+        coefficients = np.r_[np.zeros(6), n, -n @ centroid]
+        err = plane_err
+    extent = np.ptp((points - shape.center) @ shape.axes.T, axis=0)
+    return Segment(
+        id=sid,
+        type=shape.type,
+        center=shape.center,
+        axes=shape.axes,
+        semi_axes=shape.semi_axes,
+        tip_curvatures=principal_curvatures_at_tips(shape),
+        area=float(tree.node_area[node] * s**2),
+        fit_error=float(err * s**2),
+        plane_error=float(plane_err * s**2),
+        face_count=int(len(faces)),
+        faces=faces,
+        coefficients=coefficients,
+        extent=extent,
+    )
+
+
+def _plane_shape(points: np.ndarray) -> QuadricShape:
+    centroid = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centroid, full_matrices=False)
+    nan3 = np.full(3, np.nan)
+    return QuadricShape(PLANE_TYPE, centroid, _plane_frame(vt[-1]), nan3, nan3)
