@@ -46,8 +46,10 @@ from softgrasp.quality.contact import (
     validate_contacts,
     validate_torque_scale,
 )
+from softgrasp.quality.two_finger import TwoContactGeometry, two_finger_bounds
 
 NORMS = ("L1", "Linf")
+METHODS = ("auto", "facet_pairs", "qhull")
 _RANK_TOLERANCE = 1e-9
 _CLOSURE_TOLERANCE = 1e-9
 _SAMPLE_SEED = 20240607
@@ -80,6 +82,8 @@ class EpsilonResult:
         Vertices of the final inner polytope whose inradius is ``lower``.
     conic_solves : int
         Second-order cone programs solved (closure test and descent steps).
+    method : str
+        The lower-bound certificate that ran: ``"facet_pairs"`` or ``"qhull"``.
     """
 
     value: float
@@ -89,6 +93,7 @@ class EpsilonResult:
     direction: np.ndarray
     hull_vertices: int
     conic_solves: int
+    method: str = "qhull"
 
 
 class WrenchSpace:
@@ -318,7 +323,7 @@ def _descend(space, u, value, backend, max_steps=40, rtol=1e-10):
 
 
 def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="clarabel",
-                max_iterations=60):
+                max_iterations=60, method="auto"):
     """Ferrari–Canny epsilon of a grasp on the exact friction cones, with certified bounds.
 
     Parameters
@@ -336,8 +341,16 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
     backend : {"clarabel", "cvxpy"}
         Who solves the conic subproblems; the bounds are verified in numpy either way.
     max_iterations : int
-        Budget of hull refinements; when exhausted ``status == "max_iterations"`` (the
+        Budget of refinement rounds; when exhausted ``status == "max_iterations"`` (the
         bounds are still valid, only wider than asked).
+    method : {"auto", "facet_pairs", "qhull"}
+        How the lower bound is certified. ``"facet_pairs"``: the inscribed polytope of two
+        soft contacts, its facets enumerated in closed form from two 3-D hulls (L1 and
+        exactly two soft contacts with ``en > 0`` only; see ``two_finger``). ``"qhull"``:
+        the 6-D qhull refinement that works for any grasp. ``"auto"`` takes
+        ``"facet_pairs"`` where it applies, else ``"qhull"``; a two-contact geometry too
+        degenerate for the closed form (rank of the wrench maps) also falls back to
+        ``"qhull"``. ``EpsilonResult.method`` says which one ran.
 
     Returns
     -------
@@ -352,8 +365,23 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
         raise ValueError(f"norm must be one of {NORMS}, got {norm!r}")
     tol = _finite_scalar(tol, "tol", minimum=0.0, strict=True)
     validate_backend(backend)
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
+            or max_iterations < 1:
+        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method == "facet_pairs" and (
+            norm != "L1" or len(contacts) != 2
+            or any(contact.cone_dimension != 4 for contact in contacts)):
+        raise ValueError(
+            "method='facet_pairs' needs norm='L1' and exactly two soft contacts with "
+            f"mu > 0 and en > 0, got norm={norm!r} and "
+            f"{[(c.model, c.mu, c.en) for c in contacts]!r}")
     c, B = unit_wrench_sets(contacts, center, torque_scale)
     space = WrenchSpace(c, B, norm)
+    pairs = (method != "qhull" and norm == "L1" and len(contacts) == 2
+             and TwoContactGeometry.applicable(c, B))
+    chosen = "facet_pairs" if pairs else "qhull"
 
     samples = _sample_directions(_SAMPLE_SIZE)
     values = space.support(samples)
@@ -365,7 +393,8 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
     margin = _closure_margin(space, backend)
     solves = 1
     if not np.isfinite(margin):
-        return EpsilonResult(np.nan, 0.0, upper, "solver_error: closure test", u_best, 0, solves)
+        return EpsilonResult(np.nan, 0.0, upper, "solver_error: closure test", u_best, 0,
+                             solves, chosen)
     closed = singular[-1] > _RANK_TOLERANCE * singular[0] and margin > _CLOSURE_TOLERANCE
     if not closed:
         if singular[-1] <= _RANK_TOLERANCE * singular[0]:
@@ -373,17 +402,38 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
             null_value = float(space.support(null[None])[0])
             if null_value < upper:
                 u_best, upper = null, null_value
-        return EpsilonResult(0.0, 0.0, upper, "not_force_closure", u_best, 0, solves)
+        return EpsilonResult(0.0, 0.0, upper, "not_force_closure", u_best, 0, solves, chosen)
 
-
-    order = np.argsort(values)
-    for start in order[:2]:
-        u, value, used = _descend(space, samples[start], float(values[start]), backend)
+    if pairs:
+        bounds = two_finger_bounds(TwoContactGeometry(c, B), space.support, upper, u_best,
+                                   tol, max_iterations)
+        # The polytope's weakest normal is within tol of the global minimum; the descent
+        # only polishes it into a local minimum (value accurate far below tol).
+        u_best, upper, used = _descend(space, bounds.direction, bounds.upper, backend)
         solves += used
-        if value < upper:
-            u_best, upper = u, value
+        if bounds.reliable:
+            lower = min(max(bounds.lower, 0.0), upper)
+            status = "optimal" if upper <= lower * (1.0 + tol) else "max_iterations"
+            return EpsilonResult(upper, lower, upper, status, u_best, bounds.vertices, solves,
+                                 chosen)
+        chosen = "qhull"  # the closed form gave up (qhull error or failed self-check)
+    else:
+        order = np.argsort(values)
+        for start in order[:2]:
+            u, value, used = _descend(space, samples[start], float(values[start]), backend)
+            solves += used
+            if value < upper:
+                u_best, upper = u, value
+    lower, upper, u_best, status, hull_size, used = _qhull_bounds(
+        space, u_best, upper, tol, backend, max_iterations, samples)
+    solves += used
+    return EpsilonResult(upper, lower, upper, status, u_best, hull_size, solves, chosen)
 
-    points = _initial_points(space, u_best, samples[order[:_INITIAL_SAMPLES]])
+
+def _qhull_bounds(space, u_best, upper, tol, backend, max_iterations, samples):
+    """Refine a 6-D inner polytope by qhull until ``upper / lower - 1 <= tol``."""
+    solves = 0
+    points = _initial_points(space, u_best, samples[:_INITIAL_SAMPLES])
     lower, status, hull_size = -np.inf, "max_iterations", 0
     for _ in range(max_iterations):
         try:
@@ -415,7 +465,7 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
             break
         points = np.concatenate([points, space.support_point(normals[cutting])])
     lower = min(max(lower, 0.0), upper)
-    return EpsilonResult(upper, lower, upper, status, u_best, hull_size, solves)
+    return lower, upper, u_best, status, hull_size, solves
 
 
 def _initial_points(space: WrenchSpace, u_best: np.ndarray, directions: np.ndarray):

@@ -1,0 +1,298 @@
+"""Certified lower bound of the L1 epsilon of a two-contact soft grasp, without 6-D hulls.
+
+For two soft contacts the L1 grasp wrench space is ``W = conv(0, E_1, E_2)`` with the flat
+3-D ellipsoids ``E_i = {c_i + B_i v : ||v|| <= 1}``. An inscribed polytope is
+``Q = conv(P_1, P_2)``, ``P_i = {c_i + B_i v : v in conv(V_i)}`` for unit vectors ``V_i``;
+``Q ⊂ W``, so its inradius (when the origin is interior) is a lower bound of epsilon.
+
+Instead of asking qhull for the facets of a 6-D polytope (thousands of them), the facets of
+``Q`` are enumerated in closed form from the facets and edges of the two 3-D hulls
+``conv(V_1)``, ``conv(V_2)`` (cheap, a few hundred triangles). With ``y_i = B_iᵀu``:
+
+- the 6×6 matrix ``[B_1 B_2]`` of two contacts always has rank <= 5 (``docs/quality.md``):
+  one unit wrench ``u0`` has ``B_1ᵀu0 = B_2ᵀu0 = 0``, and ``y = (y_1, y_2)`` ranges over the
+  hyperplane ``w·y = 0`` with ``w`` spanning the null space of ``[B_1 B_2]``; every direction
+  is ``u = T y + t u0`` with ``T`` the pseudo-inverse of ``[B_1 B_2]ᵀ``;
+- ``h_Q(u) = max(c_1·u + max_{v in V_1} v·y_1, c_2·u + max_{v in V_2} v·y_2)``, and a facet
+  normal of ``Q`` makes both terms equal and puts ``(y_1, y_2)`` on a 1-D normal cone:
+  a facet of ``conv(V_1)`` with a facet of ``conv(V_2)`` (``y_i = s_i n_i``, the ratio
+  ``s_1 : s_2`` fixed by ``w·y = 0``), the whole ``P_1`` with an edge of ``conv(V_2)``
+  (``y_1 = 0``, ``y_2`` in the edge's wedge of normals, on ``w·y = 0``) and vice versa, or,
+  in the degenerate case where a facet normal lies on ``w·y = 0``, a facet with the whole
+  other polytope. The remaining coordinate ``t`` follows from the equality of the two terms.
+
+That list holds every facet normal of ``Q`` (a dimension count on the normal fan; proof in
+``docs/quality.md``), every candidate's value is an exact support value of ``Q``, so the
+smallest candidate offset is the inradius of ``Q``. Weak facets are refined where they are
+weak by adding their normals ``n_i`` (the support points of ``E_i`` in the facet's
+direction) to ``V_i``: Kelley's cutting planes, only near the weakest directions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+_RANK_TOLERANCE = 1e-9
+_GAP_TOLERANCE = 1e-9
+_INITIAL_POINTS = 24
+_POINTS_PER_ROUND = 32
+_FLAT_FACET = 1e-12  # 1 - cos of the smallest spacing of added points (~1.4e-6 rad)
+_ROUNDING = 256 * np.finfo(float).eps  # allowance per unit of conditioning and size
+
+
+def fibonacci_sphere(count: int) -> np.ndarray:
+    """``count`` nearly uniform unit vectors (a Fibonacci lattice), shape (count, 3)."""
+    index = np.arange(count) + 0.5
+    height = 1.0 - 2.0 * index / count
+    radius = np.sqrt(np.maximum(0.0, 1.0 - height * height))
+    azimuth = np.pi * (1.0 + 5.0**0.5) * index
+    return np.stack([radius * np.cos(azimuth), radius * np.sin(azimuth), height], axis=1)
+
+
+class SphereHull:
+    """Facets and edges of ``conv(V)`` for unit vectors ``V`` (3-D qhull, triangulated)."""
+
+    def __init__(self, points: np.ndarray):
+        hull = ConvexHull(points)
+        normals = hull.equations[:, :3]
+        self.points = points
+        self.normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+        # Offsets recomputed over all points, so every plane really supports conv(V).
+        self.offsets = (self.normals @ points.T).max(axis=1)
+        # neighbors[k, m] is opposite vertex m of simplex k, so the edge they share holds
+        # vertex (m + 1) % 3 of simplex k.
+        count = len(hull.simplices)
+        first = np.repeat(np.arange(count), 3)
+        second = hull.neighbors.ravel()
+        keep = first < second
+        self.edge_a, self.edge_b = first[keep], second[keep]
+        corner = (np.tile(np.arange(3), count)[keep] + 1) % 3
+        self.edge_points = points[hull.simplices[self.edge_a, corner]]
+        self.vertex_count = len(hull.vertices)
+
+
+class TwoContactGeometry:
+    """The coordinates ``(y, t)`` of two contacts' wrench space, or ``None`` if degenerate."""
+
+    def __init__(self, c: np.ndarray, B: np.ndarray):
+        self.c, self.B = c, B
+        stacked = np.concatenate([B[0], B[1]], axis=1)  # y = stackedᵀ u
+        left, singular, right = np.linalg.svd(stacked)
+        self.singular = singular
+        self.u0 = left[:, 5]
+        self.w = right[5]
+        self.T = left[:, :5] @ (right[:5] / singular[:5, None])
+        self.a = c @ self.T  # (2, 6): c_i·(T y) = a_i·y
+        self.g = c @ self.u0  # (2,): c_i·u0
+        self.gram = self.T.T @ self.T  # ||T y||² = yᵀ gram y, and T y ⟂ u0
+        size = float(np.linalg.norm(c, axis=1).max() + np.linalg.norm(B, ord=2, axis=(1, 2)).max())
+        self.size = size
+        condition = singular[0] / max(singular[4], 1e-300)
+        self.rounding = _ROUNDING * condition * size
+
+    @staticmethod
+    def applicable(c: np.ndarray, B: np.ndarray) -> bool:
+        """Rank exactly 5 for ``[B_1 B_2]``, each ``B_i`` of rank 3 and ``c_1·u0 != c_2·u0``."""
+        if c.shape[0] != 2:
+            return False
+        for block in B:
+            values = np.linalg.svd(block, compute_uv=False)
+            if values[-1] <= _RANK_TOLERANCE * max(values[0], 1e-300):
+                return False
+        stacked = np.concatenate([B[0], B[1]], axis=1)
+        left, values, _ = np.linalg.svd(stacked)
+        if values[4] <= _RANK_TOLERANCE * values[0] or values[5] > _RANK_TOLERANCE * values[0]:
+            return False
+        gap = abs(float((c[0] - c[1]) @ left[:, 5]))
+        return gap > _GAP_TOLERANCE * float(np.abs(c).max())
+
+    def candidates(self, hull_1: SphereHull, hull_2: SphereHull) -> FaceNormals:
+        """Every facet normal of ``Q = conv(P_1, P_2)`` (and a few other face normals)."""
+        return FaceNormals(self, hull_1, hull_2)
+
+    def direction(self, y: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Unit wrench directions ``u`` (N, 6) of coordinates ``(y, t)``."""
+        U = y @ self.T.T + t[:, None] * self.u0[None, :]
+        return U / np.linalg.norm(U, axis=1, keepdims=True)
+
+    def polytope_support(self, U: np.ndarray, points_1, points_2) -> np.ndarray:
+        """``h_Q(u)`` evaluated from the vertices, the independent check of the closed form."""
+        first = U @ self.c[0] + ((U @ self.B[0]) @ points_1.T).max(axis=1)
+        second = U @ self.c[1] + ((U @ self.B[1]) @ points_2.T).max(axis=1)
+        return np.maximum(first, second)
+
+
+class FaceNormals:
+    """Candidate normals of ``Q`` in coordinates ``u = T y + t u0``, with their offsets.
+
+    ``offsets`` holds ``h_Q(u) / ||u||`` for every candidate (``inf`` where the candidate
+    degenerates to ``u = 0``); :meth:`select` rebuilds ``(y, t)`` only for the few asked for,
+    since the facet-pair blocks are large and only their offsets are needed in full.
+    """
+
+    def __init__(self, geometry: TwoContactGeometry, hull_1: SphereHull, hull_2: SphereHull):
+        self.geometry = geometry
+        g = geometry
+        w1, w2 = g.w[:3], g.w[3:]
+        a1, delta_a = g.a[0], g.a[0] - g.a[1]
+        delta_g = g.g[0] - g.g[1]
+        G = g.gram
+        n1, d1, n2, d2 = hull_1.normals, hull_1.offsets, hull_2.normals, hull_2.offsets
+        self.normals_1, self.normals_2 = n1, n2
+        x1, x2 = n1 @ w1, n2 @ w2
+        blocks, offsets = [], []
+
+        # Facet i of conv(V_1) with facet j of conv(V_2): y = (s1 n1_i, s2 n2_j); w·y = 0
+        # fixes (s1, s2) = (|x2_j|, |x1_i|) when x1_i·x2_j <= 0 (no such normal otherwise).
+        for sign in (1.0, -1.0):
+            i = np.flatnonzero(sign * x1 >= 0)
+            j = np.flatnonzero(sign * x2 <= 0)
+            if len(i) == 0 or len(j) == 0:
+                continue
+            s1 = np.abs(x2[j])[None, :]
+            s2 = np.abs(x1[i])[:, None]
+            t = -(s1 * (n1[i] @ delta_a[:3] + d1[i])[:, None]
+                  + s2 * (n2[j] @ delta_a[3:] - d2[j])[None, :]) / delta_g
+            h = (s1 * (n1[i] @ a1[:3] + d1[i])[:, None] + s2 * (n2[j] @ a1[3:])[None, :]
+                 + t * g.g[0])
+            q11 = np.einsum("ij,jk,ik->i", n1[i], G[:3, :3], n1[i])
+            q22 = np.einsum("ij,jk,ik->i", n2[j], G[3:, 3:], n2[j])
+            q12 = n1[i] @ G[:3, 3:] @ n2[j].T
+            norm2 = s1 * s1 * q11[:, None] + 2.0 * s1 * s2 * q12 + s2 * s2 * q22[None, :] + t * t
+            with np.errstate(divide="ignore", invalid="ignore"):
+                offset = np.where(norm2 > 0, h / np.sqrt(norm2), np.inf)
+            blocks.append(("pair", (i, j, s1[0], s2[:, 0], t)))
+            offsets.append(offset.ravel())
+
+        # The whole P_1 (y_1 = 0) with an edge of conv(V_2), whose normals form the wedge
+        # alpha n_a + beta n_b; w·y = 0 fixes alpha : beta. And the mirror case.
+        for side, hull, w_side in ((2, hull_2, w2), (1, hull_1, w1)):
+            na, nb = hull.normals[hull.edge_a], hull.normals[hull.edge_b]
+            alpha, beta = nb @ w_side, -(na @ w_side)
+            keep = alpha * beta >= 0
+            flip = np.where(alpha + beta >= 0, 1.0, -1.0)
+            alpha, beta = (flip * alpha)[keep], (flip * beta)[keep]
+            wedge = alpha[:, None] * na[keep] + beta[:, None] * nb[keep]
+            reach = np.einsum("ij,ij->i", hull.edge_points[keep], wedge)
+            zeros = np.zeros_like(wedge)
+            y = np.concatenate([wedge, zeros] if side == 1 else [zeros, wedge], axis=1)
+            extra = reach if side == 1 else -reach  # nonlinear part of h_1 - h_2
+            t = -(y @ delta_a + extra) / delta_g
+            h = y @ a1 + t * g.g[0] + (reach if side == 1 else 0.0)
+            norm2 = np.einsum("ij,jk,ik->i", y, G, y) + t * t
+            with np.errstate(divide="ignore", invalid="ignore"):
+                offset = np.where(norm2 > (1e-24 * g.size) ** 2, h / np.sqrt(norm2), np.inf)
+            blocks.append(("edge", (side, y, t)))
+            offsets.append(offset)
+        self.offsets = np.concatenate(offsets)
+        self._blocks = blocks
+        self._starts = np.cumsum([0] + [len(o) for o in offsets])
+
+    def select(self, indices: np.ndarray):
+        """``(y (n, 6), t (n,), v_1 (n, 3), v_2 (n, 3))`` of the candidates ``indices``.
+
+        ``v_i`` is the unit vector of the support point of ``E_i`` in that direction
+        (``B_iᵀu / ||B_iᵀu||``), NaN where ``y_i = 0`` (all of ``E_i`` is exposed).
+        """
+        y = np.empty((len(indices), 6))
+        t = np.empty(len(indices))
+        block_of = np.searchsorted(self._starts, indices, side="right") - 1
+        for number, (kind, payload) in enumerate(self._blocks):
+            mine = np.flatnonzero(block_of == number)
+            if len(mine) == 0:
+                continue
+            local = indices[mine] - self._starts[number]
+            if kind == "pair":
+                i, j, s1, s2, tt = payload
+                row, col = np.divmod(local, len(j))
+                y[mine, :3] = s1[col, None] * self.normals_1[i[row]]
+                y[mine, 3:] = s2[row, None] * self.normals_2[j[col]]
+                t[mine] = tt[row, col]
+            else:
+                _, yy, tt = payload
+                y[mine], t[mine] = yy[local], tt[local]
+        points = []
+        for part in (y[:, :3], y[:, 3:]):
+            lengths = np.linalg.norm(part, axis=1, keepdims=True)
+            points.append(np.divide(part, lengths, out=np.full_like(part, np.nan),
+                                    where=lengths > 0))
+        return y, t, points[0], points[1]
+
+
+@dataclass(frozen=True)
+class TwoFingerBounds:
+    """Outcome of :func:`two_finger_bounds`.
+
+    ``reliable`` is False when qhull failed on a 3-D hull or the closed-form offset of the
+    weakest facet disagreed with the vertices' support (then ``lower`` must not be used);
+    ``converged`` means ``upper / lower - 1 <= tol``.
+    """
+
+    lower: float
+    upper: float
+    direction: np.ndarray
+    converged: bool
+    reliable: bool
+    vertices: int
+    rounds: int
+
+
+def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
+                      direction: np.ndarray, tol: float, max_iterations: int) -> TwoFingerBounds:
+    """Refine ``conv(P_1, P_2)`` until its inradius is within ``tol`` of ``upper``.
+
+    ``support(U)`` is the exact support function of ``W`` (upper-bound candidates come from
+    the normals of the weakest facets). Returns the certified ``lower`` (rounding allowance
+    subtracted), the best ``upper`` and its ``direction``.
+    """
+    points_1 = points_2 = fibonacci_sphere(_INITIAL_POINTS)
+    lower, converged, reliable, vertices, rounds = 0.0, False, True, 0, 0
+    while rounds < max_iterations:
+        rounds += 1
+        try:
+            hull_1, hull_2 = SphereHull(points_1), SphereHull(points_2)
+        except QhullError:
+            reliable = False
+            break
+        vertices = hull_1.vertex_count + hull_2.vertex_count
+        found = geometry.candidates(hull_1, hull_2)
+        count = min(_POINTS_PER_ROUND, len(found.offsets))
+        weakest = np.argpartition(found.offsets, count - 1)[:count]
+        weakest = weakest[np.argsort(found.offsets[weakest])]
+        y, t, support_1, support_2 = found.select(weakest)
+        U = geometry.direction(y, t)
+        # The closed-form offsets must agree with the vertices' support: a cheap guard
+        # against any slip in the enumeration's algebra (it never fires in the tests).
+        check = geometry.polytope_support(U[:1], points_1, points_2)[0]
+        if not abs(check - found.offsets[weakest[0]]) <= 1e-9 * geometry.size:
+            reliable = False
+            break
+        lower = max(lower, float(found.offsets[weakest[0]]) - geometry.rounding)
+        values = support(U)
+        best = int(np.argmin(values))
+        if values[best] < upper:
+            upper, direction = float(values[best]), U[best]
+        if lower > 0 and upper <= lower * (1.0 + tol):
+            converged = True
+            break
+        weak = found.offsets[weakest] < upper / (1.0 + tol)
+        new_1 = _fresh(support_1[weak], hull_1)
+        new_2 = _fresh(support_2[weak], hull_2)
+        if len(new_1) + len(new_2) == 0:
+            break
+        points_1 = np.concatenate([points_1, new_1])
+        points_2 = np.concatenate([points_2, new_2])
+    return TwoFingerBounds(lower, upper, direction, converged, reliable, vertices, rounds)
+
+
+def _fresh(points: np.ndarray, hull: SphereHull) -> np.ndarray:
+    """The unit vectors of ``points`` not already (to ~1e-6 rad) among the hull's points."""
+    points = points[np.isfinite(points).all(axis=1)]
+    if len(points) == 0:
+        return points
+    points = np.unique(points, axis=0)
+    distinct = (points @ hull.points.T).max(axis=1) < 1.0 - _FLAT_FACET
+    return points[distinct]
