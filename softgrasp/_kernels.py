@@ -28,7 +28,7 @@ QUADRIC = 1
 PLANAR_REL_TOL = 1e-10
 # A 4×4 homogeneous matrix whose third-largest |eigenvalue| is below this fraction of the
 # largest has rank ≤ 2: a pair of planes (real or imaginary) or a double plane.
-RANK_TOL = 1e-4
+RANK_TOL = 5e-2
 
 
 # ---------------------------------------------------------------------------------------
@@ -289,6 +289,92 @@ def jacobi_eigh(A, tol=1e-32):
 
 
 @njit(cache=True)
+def smallest_eigpair_sym3(A):
+    """Smallest eigenvalue, its unit eigenvector and the trace of a symmetric 3×3 matrix.
+
+    Closed form (trigonometric solution of the characteristic cubic): its absolute error
+    is ~1e-16 of the trace, ample for a plane fit's error, whose planarity test sits at
+    1e-10 of the trace (PLANAR_REL_TOL).
+    """
+    a00, a11, a22 = A[0, 0], A[1, 1], A[2, 2]
+    a01, a02, a12 = A[0, 1], A[0, 2], A[1, 2]
+    tr = a00 + a11 + a22
+    q = tr / 3.0
+    p1 = a01 * a01 + a02 * a02 + a12 * a12
+    p2 = (a00 - q) ** 2 + (a11 - q) ** 2 + (a22 - q) ** 2 + 2.0 * p1
+    vec = np.zeros(3)
+    if p2 <= 1e-300:
+        vec[2] = 1.0
+        return q, vec, tr
+    p = np.sqrt(p2 / 6.0)
+    b00, b11, b22 = (a00 - q) / p, (a11 - q) / p, (a22 - q) / p
+    b01, b02, b12 = a01 / p, a02 / p, a12 / p
+    r = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02)
+               + b02 * (b01 * b12 - b11 * b02))
+    r = min(max(r, -1.0), 1.0)
+    phi = np.arccos(r) / 3.0
+    lam = q + 2.0 * p * np.cos(phi + 2.0 * np.pi / 3.0)
+    # Eigenvector: the largest cross product of two rows of A − λI.
+    r0 = np.array([a00 - lam, a01, a02])
+    r1 = np.array([a01, a11 - lam, a12])
+    r2 = np.array([a02, a12, a22 - lam])
+    best = 0.0
+    for u, w in ((r0, r1), (r0, r2), (r1, r2)):
+        c = np.array([u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                      u[0] * w[1] - u[1] * w[0]])
+        n2 = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+        if n2 > best:
+            best = n2
+            vec = c
+    if best == 0.0:
+        vec = np.zeros(3)
+        vec[2] = 1.0
+        return lam, vec, tr
+    return lam, vec / np.sqrt(best), tr
+
+
+@njit(cache=True)
+def _abs_eigvals_sym4(H):
+    """|eigenvalues| of a symmetric 4×4 matrix, ascending (Jacobi, no eigenvectors)."""
+    a = H.copy()
+    for _ in range(12):
+        off = 0.0
+        diag = 0.0
+        for p in range(4):
+            diag += a[p, p] * a[p, p]
+            for q in range(p + 1, 4):
+                off += a[p, q] * a[p, q]
+        if off <= 1e-24 * (diag + off):
+            break
+        for p in range(3):
+            for q in range(p + 1, 4):
+                apq = a[p, q]
+                if apq == 0.0:
+                    continue
+                theta = (a[q, q] - a[p, p]) / (2.0 * apq)
+                t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                if theta < 0:
+                    t = -t
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(4):
+                    akp = a[k, p]
+                    akq = a[k, q]
+                    a[k, p] = c * akp - s * akq
+                    a[k, q] = s * akp + c * akq
+                for k in range(4):
+                    apk = a[p, k]
+                    aqk = a[q, k]
+                    a[p, k] = c * apk - s * aqk
+                    a[q, k] = s * apk + c * aqk
+    w = np.empty(4)
+    for i in range(4):
+        w[i] = abs(a[i, i])
+    w.sort()
+    return w
+
+
+@njit(cache=True)
 def homogeneous_matrix(a):
     """The symmetric 4×4 matrix H with f(x) = [x, 1] H [x, 1]ᵀ."""
     H = np.empty((4, 4))
@@ -307,9 +393,7 @@ def homogeneous_matrix(a):
 
 @njit(cache=True)
 def _rank_at_most_two(a, rank_tol):
-    # Only magnitudes to a few digits matter here.
-    ev = np.abs(jacobi_eigh(homogeneous_matrix(a), 1e-16)[0])
-    ev.sort()
+    ev = _abs_eigvals_sym4(homogeneous_matrix(a))
     return ev[1] <= rank_tol * ev[3]
 
 
@@ -389,45 +473,64 @@ def fit_moments(M, V, area, rank_tol=RANK_TOL, exact=True):
         The chosen surface in coordinates relative to the centroid, unit norm.
     """
     # Second-moment matrix of the area distribution about the centroid.
+    inv_area = 1.0 / area
+    mean = np.empty(3)
+    mean[0] = M[6, 9] * inv_area
+    mean[1] = M[7, 9] * inv_area
+    mean[2] = M[8, 9] * inv_area
     cov = np.empty((3, 3))
-    cov[0, 0] = M[0, 9]
-    cov[1, 1] = M[1, 9]
-    cov[2, 2] = M[2, 9]
-    cov[0, 1] = cov[1, 0] = M[3, 9]
-    cov[1, 2] = cov[2, 1] = M[4, 9]
-    cov[0, 2] = cov[2, 0] = M[5, 9]
-    mean = np.array([M[6, 9], M[7, 9], M[8, 9]]) / area
-    cov = cov / area - np.outer(mean, mean)
-    w3, v3 = jacobi_eigh(cov)
-    plane_error = max(w3[0], 0.0)
-    normal = v3[:, 0].copy()
+    cov[0, 0] = M[0, 9] * inv_area - mean[0] * mean[0]
+    cov[1, 1] = M[1, 9] * inv_area - mean[1] * mean[1]
+    cov[2, 2] = M[2, 9] * inv_area - mean[2] * mean[2]
+    cov[0, 1] = cov[1, 0] = M[3, 9] * inv_area - mean[0] * mean[1]
+    cov[1, 2] = cov[2, 1] = M[4, 9] * inv_area - mean[1] * mean[2]
+    cov[0, 2] = cov[2, 0] = M[5, 9] * inv_area - mean[0] * mean[2]
+    lam3, normal, radius2 = smallest_eigpair_sym3(cov)
+    plane_error = max(lam3, 0.0)
     plane = np.zeros(10)
-    plane[6:9] = normal
+    plane[6] = normal[0]
+    plane[7] = normal[1]
+    plane[8] = normal[2]
     plane[9] = -_dot(normal, mean)
-    radius2 = w3[0] + w3[1] + w3[2]
     if not radius2 > 0.0 or plane_error <= PLANAR_REL_TOL * radius2:
         return PLANE, plane_error, plane_error, plane
 
     # Scale to unit RMS radius: p(s·w) = D p(w), so the pencil in w is D M D, s⁻²·D V D.
     s = np.sqrt(radius2)
     d = np.empty(10)
-    d[:6] = s * s
-    d[6:9] = s
+    for i in range(6):
+        d[i] = s * s
+    for i in range(6, 9):
+        d[i] = s
     d[9] = 1.0
     Ms = np.empty((10, 10))
     Vs = np.empty((9, 9))
     for i in range(10):
         for j in range(10):
-            Ms[i, j] = M[i, j] / (d[i] * d[j] * area)
+            Ms[i, j] = M[i, j] * inv_area / (d[i] * d[j])
     for i in range(9):
         for j in range(9):
-            Vs[i, j] = V[i, j] * s * s / (d[i] * d[j] * area)
-    m2 = Ms[:9, 9].copy()
+            Vs[i, j] = V[i, j] * s * s * inv_area / (d[i] * d[j])
+    m2 = np.empty(9)
+    for i in range(9):
+        m2[i] = Ms[i, 9]
     m3 = Ms[9, 9]
-    N = Ms[:9, :9] - np.outer(m2, m2) / m3
+    N = np.empty((9, 9))
+    for i in range(9):
+        for j in range(9):
+            N[i, j] = Ms[i, j] - m2[i] * m2[j] / m3
     L, ok = _cholesky(Vs)
     if not ok:
-        return PLANE, plane_error, plane_error, plane
+        # Nearly planar data: Ṽ is singular to rounding although the plane test passed.
+        # A ridge of 1e-12 of its trace restores definiteness without moving the fit.
+        ridge = 0.0
+        for i in range(9):
+            ridge += 1e-12 * Vs[i, i]
+        for i in range(9):
+            Vs[i, i] += ridge
+        L, ok = _cholesky(Vs)
+        if not ok:
+            return PLANE, plane_error, plane_error, plane
     K = _congruence(L, N)
     best = plane
     best_error = plane_error
@@ -439,7 +542,13 @@ def fit_moments(M, V, area, rank_tol=RANK_TOL, exact=True):
     if exact:
         _, Y = np.linalg.eigh(K)
     else:
-        G, ok = _cholesky(K + (1e-13 * np.trace(K) + 1e-300) * np.eye(9))
+        shifted = K.copy()
+        delta = 1e-300
+        for i in range(9):
+            delta += 1e-13 * K[i, i]
+        for i in range(9):
+            shifted[i, i] += delta
+        G, ok = _cholesky(shifted)
         if not ok:
             _, Y = np.linalg.eigh(K)
             exact = True
@@ -483,24 +592,57 @@ def translate_coefficients(a, origin):
 
 
 @njit(cache=True)
-def _cost(i, j, border, area, centroid, M, V, perimeter, floor, shape_weight, rank_tol):
-    # Candidate costs use moments about the larger cluster's centroid: one shift, not two.
+def _merge_error(i, j, area, centroid, M, V, rank_tol):
+    """Error of merging clusters i and j (a mean squared distance, normalised units²).
+
+    The error is the larger of the union's fit error and the mean squared distance of the
+    smaller part to the union's quadric. The union's error alone is an area-weighted
+    mean, so a large region could swallow a strip of a neighbouring surface while its mean
+    barely moves (a bottle's base taking in a band of its side); the part's own error
+    does not dilute.
+    """
     if area[j] > area[i]:
         i, j = j, i
-    a, Mm, Vm = union_moments_about_first(area[i], centroid[i], M[i], V[i],
-                                          area[j], centroid[j], M[j], V[j])
-    _, lam, _, _ = fit_moments(Mm, Vm, a, rank_tol, False)
-    p = perimeter[i] + perimeter[j] - 2.0 * border
-    irregularity = p * p / (4.0 * np.pi * a)
-    # Primary key: the fit error, with everything below the tie floor equal. Secondary:
-    # among ties, the smallest and most compact union first.
-    return max(lam, floor), a * (1.0 + shape_weight * max(irregularity - 1.0, 0.0)), lam
+    # Moments about the union's centroid, the frame in which the region's final fit is
+    # made too, so that borderline tests (the plane-pair rank test) decide alike.
+    a = area[i] + area[j]
+    c = (area[i] * centroid[i] + area[j] * centroid[j]) / a
+    Mu = np.zeros((N_MONOMIALS, N_MONOMIALS))
+    Vu = np.zeros((N_MONOMIALS, N_MONOMIALS))
+    Mj = np.zeros((N_MONOMIALS, N_MONOMIALS))
+    Vj = np.zeros((N_MONOMIALS, N_MONOMIALS))
+    _add_shifted(Mu, M[i], centroid[i] - c)
+    _add_shifted(Vu, V[i], centroid[i] - c)
+    _add_shifted(Mj, M[j], centroid[j] - c)
+    _add_shifted(Vj, V[j], centroid[j] - c)
+    _, lam, _, coef = fit_moments(Mu + Mj, Vu + Vj, a, rank_tol, False)
+    grad2 = _quad(Vj, coef)
+    if grad2 > 0.0:
+        lam = max(lam, _quad(Mj, coef) / grad2)
+    return lam
 
 
 @njit(cache=True)
-def init_state(n_faces, edge_a, edge_b, edge_len, area, centroid, M, V, perimeter,
-               floor, shape_weight, rank_tol):
-    """Adjacency (node -> {neighbour: shared border length}) and the initial heap."""
+def _tie_key(i, j, border, area, perimeter, shape_weight):
+    """Order among tied merges: the smallest and most compact union first."""
+    a = area[i] + area[j]
+    p = perimeter[i] + perimeter[j] - 2.0 * border
+    irregularity = p * p / (4.0 * np.pi * a)
+    return a * (1.0 + shape_weight * max(irregularity - 1.0, 0.0))
+
+
+# Queue entries are (key, tie, error, i, j). The key is max(error, floor), so every error
+# below the floor ties and ``tie`` orders those. An entry pushed with error < 0 has not
+# been evaluated: its key is the floor, a lower bound of its true key, so it is evaluated
+# only when it reaches the top -- and put back with its true key if that is higher. The
+# merges come out exactly as if every entry had been evaluated when pushed, while most
+# entries (those whose clusters merge elsewhere first) are never evaluated at all.
+NOT_EVALUATED = -1.0
+
+
+@njit(cache=True)
+def init_state(n_faces, edge_a, edge_b, edge_len, area, perimeter, floor, shape_weight):
+    """Adjacency (node -> {neighbour: shared border length}) and the initial queue."""
     adjacency = List()
     for _ in range(2 * n_faces):
         adjacency.append(Dict.empty(key_type=types.int64, value_type=types.float64))
@@ -520,9 +662,8 @@ def init_state(n_faces, edge_a, edge_b, edge_len, area, centroid, M, V, perimete
     for i in range(n_faces):
         for j, border in adjacency[i].items():
             if j > i:
-                key, tie, lam = _cost(i, j, border, area, centroid, M, V, perimeter,
-                                      floor, shape_weight, rank_tol)
-                heap.append((key, tie, lam, np.int64(i), np.int64(j)))
+                tie = _tie_key(i, j, border, area, perimeter, shape_weight)
+                heap.append((floor, tie, NOT_EVALUATED, np.int64(i), np.int64(j)))
     heapq.heapify(heap)
     return adjacency, heap
 
@@ -534,8 +675,8 @@ def run(heap, adjacency, n_faces, area, centroid, M, V, perimeter, alive,
     """Perform up to ``max_steps`` merges; returns True when clustering has finished.
 
     ``counters[0]`` is the number of merges done so far, ``counters[1]`` the number of
-    merge costs evaluated after the initial ones. Clustering finishes when the
-    queue is empty or the cheapest valid merge has a fit error above ``max_error``.
+    merge errors evaluated. Clustering finishes when the queue is empty or the cheapest
+    merge has an error above ``max_error``.
     """
     steps = 0
     while len(heap) > 0:
@@ -544,6 +685,12 @@ def run(heap, adjacency, n_faces, area, centroid, M, V, perimeter, alive,
         key, tie, lam, i, j = heapq.heappop(heap)
         if not (alive[i] and alive[j]):
             continue
+        if lam == NOT_EVALUATED:
+            lam = _merge_error(i, j, area, centroid, M, V, rank_tol)
+            counters[1] += 1
+            if lam > floor:
+                heapq.heappush(heap, (lam, tie, lam, i, j))
+                continue
         if lam > max_error:
             heapq.heappush(heap, (key, tie, lam, i, j))
             return True
@@ -575,7 +722,6 @@ def run(heap, adjacency, n_faces, area, centroid, M, V, perimeter, alive,
                 else:
                     nbrs[n] = border
             adjacency[old].clear()
-        counters[1] += len(nbrs)
         for n, border in nbrs.items():
             d = adjacency[n]
             if i in d:
@@ -583,7 +729,6 @@ def run(heap, adjacency, n_faces, area, centroid, M, V, perimeter, alive,
             if j in d:
                 d.pop(j)
             d[new] = border
-            key2, tie2, lam2 = _cost(new, n, border, area, centroid, M, V, perimeter,
-                                     floor, shape_weight, rank_tol)
-            heapq.heappush(heap, (key2, tie2, lam2, np.int64(new), np.int64(n)))
+            tie2 = _tie_key(new, n, border, area, perimeter, shape_weight)
+            heapq.heappush(heap, (floor, tie2, NOT_EVALUATED, np.int64(new), np.int64(n)))
     return True

@@ -42,7 +42,7 @@ from .quadric import (
     transform_coefficients,
 )
 
-DEFAULT_RELATIVE_THRESHOLD = 2e-3
+DEFAULT_RELATIVE_THRESHOLD = 5e-3
 """Default threshold as an RMS distance relative to the object's half-diagonal."""
 ERROR_FLOOR = 1e-12
 """Fit errors below this (normalised units², i.e. 1e-6 of the half-diagonal) are ties."""
@@ -56,7 +56,7 @@ class DecompositionParams:
     ----------
     threshold : float or None
         Largest fit error (mean squared distance, in the input's units squared) of a merge.
-        None: ``(2e-3 · half-diagonal)²``.
+        None: ``(5e-3 · half-diagonal)²``.
     shape_weight : float
         Weight of the compactness term that orders tied merges (0 disables it).
     tie_fraction : float
@@ -300,8 +300,8 @@ def build_merge_tree(
     floor = max(ERROR_FLOOR, params.tie_fraction * t_norm)
     args = (floor, params.shape_weight, params.rank_tol)
     adjacency, heap = _kernels.init_state(
-        n, fa.astype(np.int64), fb.astype(np.int64), elen, node_area, node_centroid,
-        node_M, node_V, perimeter, *args,
+        n, fa.astype(np.int64), fb.astype(np.int64), elen, node_area, perimeter,
+        floor, params.shape_weight,
     )
     left = np.zeros(max(n - 1, 0), dtype=np.int64)
     right = np.zeros_like(left)

@@ -1,0 +1,223 @@
+"""The ``softgrasp`` command line.
+
+Each subcommand is a pair of functions: ``add_<name>(subparsers)`` declares its options
+and ``run_<name>(args)`` does the work; :data:`COMMANDS` lists them. User mistakes
+(``ValueError``) are reported as one line on stderr with exit status 2, never as a
+traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from . import __version__
+from .mesh import UNITS_TO_METRES
+
+
+def _add_units(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--units",
+        choices=sorted(UNITS_TO_METRES),
+        default=None,
+        help="units of the input coordinates (default: m for files, mm for built-in objects)",
+    )
+
+
+def add_decompose(sub) -> None:
+    p = sub.add_parser(
+        "decompose",
+        help="split a mesh into quadric surface regions",
+        description="Decompose a triangle mesh into quadric regions (ellipsoids, elliptic "
+        "cylinders, planes, ...) by greedy merging of face clusters in ascending fit error.",
+    )
+    p.add_argument("input", help="mesh file (OBJ, STL, PLY, OFF, GLB/GLTF) or built-in object name")
+    _add_units(p)
+    p.add_argument(
+        "--threshold",
+        type=float,
+        default=None,
+        help="largest fit error of a merge: mean squared distance in the input's units squared "
+        "(default: (0.005 x half the bounding-box diagonal)^2)",
+    )
+    p.add_argument("--json", metavar="OUT", help="write the segments as JSON")
+    p.add_argument("--figure", metavar="PNG", help="write a figure of the regions")
+    p.add_argument("--colored-mesh", metavar="PLY", help="write the mesh coloured by region")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def run_decompose(args) -> int:
+    from .mesh import load_mesh
+    from .report import check_writable, segmentation_to_dict, write_json
+    from .segmentation import decompose
+
+    outputs = [p for p in (args.json, args.figure, args.colored_mesh) if p]
+    for path in outputs:  # before the work, so a mistake costs nothing
+        check_writable(path, args.force)
+    loaded = load_mesh(args.input, args.units)
+    result = decompose(loaded, threshold=args.threshold, progress=not args.quiet)
+    data = segmentation_to_dict(result)
+    if args.json:
+        write_json(data, args.json, overwrite=args.force)
+    if args.figure:
+        from .viz import plot_segmentation
+
+        plot_segmentation(result, args.figure)
+    if args.colored_mesh:
+        from .viz import export_colored_mesh
+
+        export_colored_mesh(result, args.colored_mesh)
+    if not args.quiet:
+        _print_segments(data)
+        for path in outputs:
+            print(f"wrote {path}")
+    return 0
+
+
+def _print_segments(data: dict, limit: int = 12) -> None:
+    u = data["units"]
+    m = data["mesh"]
+    print(
+        f"{data['source']}: {m['faces']} faces ({m['merged_vertices']} vertices merged, "
+        f"{m['dropped_degenerate_faces']} degenerate and {m['dropped_duplicate_faces']} "
+        f"duplicate faces dropped); threshold {data['threshold']:.4g} {u}^2"
+    )
+    print(f"{len(data['segments'])} regions; lengths in {u}")
+    print(f"{'id':>4} {'type':<26} {'faces':>7} {'area':>10} {'rms err':>9}  semi-axes")
+    for s in data["segments"][:limit]:
+        semi = ", ".join("-" if v is None else f"{v:.2f}" for v in s["semi_axes"])
+        print(
+            f"{s['id']:>4} {s['type']:<26} {s['face_count']:>7} {s['area']:>10.4g} "
+            f"{s['rms_error']:>9.3g}  {semi}"
+        )
+    if len(data["segments"]) > limit:
+        print(f"   ... {len(data['segments']) - limit} more in the JSON")
+
+
+def add_plan(sub) -> None:
+    p = sub.add_parser(
+        "plan",
+        help="plan parallel-gripper grasps with soft flat pads",
+        description="Decompose a mesh into quadric regions, generate 24 grasp postures on "
+        "every ellipsoid and elliptic cylinder, reject those that are too wide, too sharp, "
+        "colliding or without contact, evaluate the rest with soft-contact grasp quality and "
+        "rank them by epsilon.",
+    )
+    p.add_argument("input", help="mesh file (OBJ, STL, PLY, OFF, GLB/GLTF) or built-in object name")
+    _add_units(p)
+    p.add_argument("--gripper", metavar="FILE",
+                   help="gripper TOML file, lengths in --units (default: an 85 mm two-finger "
+                   "gripper; see softgrasp.gripper)")
+    p.add_argument("--mu", type=float, default=None,
+                   help="friction coefficient (default: the gripper's, 0.5)")
+    p.add_argument("--depth", type=float, default=None,
+                   help="press depth in the input's units (default: the gripper's, 2 mm)")
+    p.add_argument("--threshold", type=float, default=None,
+                   help="decomposition threshold, mean squared distance in the input's units "
+                   "squared (as for decompose)")
+    p.add_argument("--density", type=float, default=1000.0,
+                   help="object density in kg/m^3 for the weight to hold (default: water)")
+    p.add_argument("--top", type=int, default=5, metavar="K",
+                   help="print the K best grasps and draw the best min(K, 3) in --figure "
+                   "(the JSON always lists every candidate; default 5)")
+    p.add_argument("--json", metavar="OUT", help="write the plan as JSON")
+    p.add_argument("--figure", metavar="PNG", help="write a figure of the best grasps")
+    p.add_argument("--force", action="store_true", help="overwrite existing output files")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def run_plan(args) -> int:
+    from .gripper import DEFAULT_GRIPPER, load_gripper
+    from .mesh import load_mesh
+    from .plan_report import plan_to_dict, plot_plan
+    from .planner import PlanSettings, plan
+    from .report import check_writable, write_json
+
+    if args.top < 1:
+        raise ValueError(f"--top: must be at least 1, got {args.top}")
+    outputs = [p for p in (args.json, args.figure) if p]
+    for path in outputs:
+        check_writable(path, args.force)
+    loaded = load_mesh(args.input, args.units)
+    gripper = load_gripper(args.gripper, loaded.units) if args.gripper else DEFAULT_GRIPPER
+    result = plan(loaded, gripper=gripper, mu=args.mu, depth=args.depth,
+                  threshold=args.threshold, settings=PlanSettings(density=args.density),
+                  progress=not args.quiet)
+    data = plan_to_dict(result)
+    if args.json:
+        write_json(data, args.json, overwrite=args.force)
+    if args.figure:
+        plot_plan(result, args.figure, top=min(args.top, 3))
+    if not args.quiet:
+        _print_plan(data, args.top)
+        for path in outputs:
+            print(f"wrote {path}")
+    return 0
+
+
+def _print_plan(data: dict, top: int) -> None:
+    u = data["units"]
+    print(f"{data['source']}: {data['message']}")
+    ranked = [c for c in data["candidates"] if c["rank"] is not None]
+    ranked.sort(key=lambda c: c["rank"])
+    if not ranked:
+        return
+    print(f"best {min(top, len(ranked))} of {len(ranked)} ok grasps (lengths in {u}, "
+          f"forces in N; torque scale {data['object']['torque_scale']:.4g} {u})")
+    print(f"{'rank':>4} {'cand':>4} {'region':>6} {'surface':<17} {'epsilon':>8} "
+          f"{'ciocarlie':>9} {'fc':>7} {'F_min':>7} {'opening':>8}  approach / closing")
+    for c in ranked[:top]:
+        q = c["quality"]
+        force = "-" if q["min_grip_force"] is None else f"{q['min_grip_force']:.3g}"
+        direction = " ".join(f"{v:+.2f}" for v in c["approach"]) + " / " + " ".join(
+            f"{v:+.2f}" for v in c["closing"])
+        print(f"{c['rank']:>4} {c['index']:>4} {c['segment_id']:>6} {c['surface']:<17} "
+              f"{q['epsilon']:>8.4f} {q['epsilon_ciocarlie']:>9.4f} {q['epsilon_fc']:>7.4f} "
+              f"{force:>7} {c['opening']:>8.2f}  {direction}")
+
+
+def add_objects(sub) -> None:
+    sub.add_parser("objects", help="list the built-in objects")
+
+
+def run_objects(args) -> int:
+    from .objects import builtin_names
+
+    for name in builtin_names():
+        print(name)
+    return 0
+
+
+COMMANDS = {
+    "decompose": (add_decompose, run_decompose),
+    "objects": (add_objects, run_objects),
+    "plan": (add_plan, run_plan),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="softgrasp",
+        description="Grasp planning for parallel grippers with soft flat pads.",
+    )
+    parser.add_argument("--version", action="version", version=f"softgrasp {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for add, _ in COMMANDS.values():
+        add(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return COMMANDS[args.command][1](args)
+    except ValueError as exc:
+        print(f"softgrasp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
