@@ -36,11 +36,12 @@ def sampled_minimum(contacts, norm="L1", count=40_000, seed=0):
 
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
-@pytest.mark.parametrize("norm", ["L1", "Linf"])
-def test_certificate_brackets_independent_estimates(seed, norm):
+@pytest.mark.parametrize(("norm", "method", "expected"), [
+    ("L1", "auto", "facet_pairs"), ("L1", "qhull", "qhull"), ("Linf", "auto", "qhull")])
+def test_certificate_brackets_independent_estimates(seed, norm, method, expected):
     contacts = tilted_pair(seed)
-    result = wrench_ball(contacts, [0, 0, 0], SCALE, norm=norm, tol=1e-2)
-    assert result.status == "optimal"
+    result = wrench_ball(contacts, [0, 0, 0], SCALE, norm=norm, tol=1e-2, method=method)
+    assert result.status == "optimal" and result.method == expected
     assert 0 < result.lower <= result.upper and result.upper / result.lower - 1 <= 1e-2
     # Valid: no sampled direction beats the lower bound; tight: the upper bound is no worse
     # than the densest sampling (it is a descended local minimum).
