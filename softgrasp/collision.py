@@ -13,10 +13,14 @@ of a large region that wraps round the object would go unnoticed. The rule here 
    pressed patches;
 3. for the pads only, a face of another region counts when it reaches more than
    ``seam_tolerance`` past the pressed pad face (the box tested starts that far behind
-   the face): a neighbouring region that meets the target tangentially at a seam (a
-   bottle's shoulder above its cylinder) then grazes the pad without counting, while a
-   surface that the pad really presses (anything the pad touches first presses in by the
-   full press depth) does.
+   the face) **and** lies farther than ``seam_tolerance`` from the target's quadric
+   (first-order distance ``|f| / |grad f|`` at each of its vertices). A surface that
+   merely grazes the pad does not count, and neither does one that continues the target
+   surface: a neighbouring region meeting it tangentially at a seam (a bottle's shoulder
+   above its cylinder), or a piece of the same smooth surface that the segmentation put
+   in another region (common on scanned meshes). A surface that the pad really presses
+   into elsewhere (anything the pad touches first it presses by the full press depth)
+   does count.
 
 Every test is an exact box-versus-triangle-mesh overlap (FCL's BVH of OBB-RSS nodes and
 triangle-box separating-axis tests), so faces entirely inside a box count too.
@@ -28,7 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CollisionReport", "MeshCollider", "check_gripper"]
+__all__ = ["CollisionReport", "MeshCollider", "check_gripper", "quadric_distance"]
 
 _MAX_CONTACTS = 1_000_000
 
@@ -60,10 +64,8 @@ class MeshCollider:
                           np.asarray(mesh.faces, dtype=np.int32))
         model.endModel()
         self._object = fcl.CollisionObject(model, fcl.Transform())
-        self._request = fcl.CollisionRequest(num_max_contacts=_MAX_CONTACTS,
-                                             enable_contact=False)
 
-    def faces_in_box(self, extents, transform) -> np.ndarray:
+    def faces_in_box(self, extents, transform, limit: int = _MAX_CONTACTS) -> np.ndarray:
         """Sorted indices of the faces that overlap a box.
 
         Parameters
@@ -72,13 +74,16 @@ class MeshCollider:
             Box sides along the transform's columns, m.
         transform : (4, 4) array_like
             Rigid transform of the box centre (rotation columns are the box axes).
+        limit : int
+            Stop after this many faces (the answer is then a subset of that size).
         """
         fcl = _fcl()
         transform = np.asarray(transform, dtype=float)
         box = fcl.CollisionObject(fcl.Box(*np.asarray(extents, dtype=float)),
                                   fcl.Transform(transform[:3, :3], transform[:3, 3]))
         result = fcl.CollisionResult()
-        fcl.collide(self._object, box, self._request, result)
+        request = fcl.CollisionRequest(num_max_contacts=int(limit), enable_contact=False)
+        fcl.collide(self._object, box, request, result)
         # With the mesh first, b1 is its triangle index (b2 the box's, -1).
         return np.unique(np.fromiter((c.b1 for c in result.contacts), dtype=np.int64))
 
@@ -93,7 +98,8 @@ class CollisionReport:
     parts : tuple of str
         Names of the colliding bodies (``"pad1"``, ``"finger2"``, ``"palm"``, ...).
     faces : (n,) int ndarray
-        Mesh faces (outside the pressed patches) that some body overlaps.
+        Mesh faces (outside the pressed patches) that some body overlaps; for fingers
+        and the palm the search stops once a collision is proven, so this may be a subset.
     pressed : tuple of two (n_i,) int ndarrays
         The pressed patch of each pad (target faces the pad box overlaps).
     """
@@ -104,8 +110,21 @@ class CollisionReport:
     pressed: tuple
 
 
-def check_gripper(collider: MeshCollider, boxes, target_faces, seam_tolerance: float
-                  ) -> CollisionReport:
+def quadric_distance(coefficients, points) -> np.ndarray:
+    """First-order distance ``|f(p)| / |grad f(p)|`` of points (n, 3) to a quadric, m."""
+    from .contact.gap import quadric_matrices, validate_coefficients
+
+    quadratic, linear, constant = quadric_matrices(validate_coefficients(coefficients))
+    p = np.asarray(points, dtype=float)
+    value = np.einsum("ni,ij,nj->n", p, quadratic, p) + p @ linear + constant
+    gradient = 2.0 * p @ quadratic + linear
+    norm = np.linalg.norm(gradient, axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(norm > 0, np.abs(value) / norm, np.inf)
+
+
+def check_gripper(collider: MeshCollider, boxes, target_faces, seam_tolerance: float,
+                  surface=None, mesh=None) -> CollisionReport:
     """Test the gripper's bodies against the mesh minus the pads' pressed patches.
 
     Parameters
@@ -118,8 +137,13 @@ def check_gripper(collider: MeshCollider, boxes, target_faces, seam_tolerance: f
     target_faces : (n,) int array_like or (F,) bool array
         Faces of the target region.
     seam_tolerance : float
-        How far (m) another region may reach into a pad without counting (see the module
-        docstring); 0 counts every overlap.
+        How far (m) another region may reach into a pad, or lie from the target quadric,
+        without counting (see the module docstring); 0 counts every overlap.
+    surface : (10,) array_like or object with ``coefficients``, optional
+        The target's quadric (metres); with ``mesh``, faces of other regions that lie
+        within ``seam_tolerance`` of it count as the target for the pads.
+    mesh : trimesh.Trimesh, optional
+        The mesh the collider was built from (for the vertices of those faces).
 
     Returns
     -------
@@ -141,16 +165,23 @@ def check_gripper(collider: MeshCollider, boxes, target_faces, seam_tolerance: f
             extents, transform = _recessed(name, extents, transform, seam_tolerance)
         if extents is not None:
             inner = collider.faces_in_box(extents, transform)
-            hits[name] = inner[~target[inner]]
+            other = inner[~target[inner]]
+            if len(other) and surface is not None and mesh is not None and seam_tolerance > 0:
+                corners = np.asarray(mesh.vertices)[np.asarray(mesh.faces)[other]]
+                distance = quadric_distance(surface, corners.reshape(-1, 3)).reshape(-1, 3)
+                other = other[distance.max(axis=1) > seam_tolerance]
+            hits[name] = other
         else:
             hits[name] = np.zeros(0, dtype=np.int64)
     allowed = np.zeros(collider.n_faces, dtype=bool)
     for faces in pressed:
         allowed[faces] = True
+    n_allowed = int(allowed.sum())
     for name, extents, transform in boxes:
         if name.startswith("pad"):
             continue
-        faces = collider.faces_in_box(extents, transform)
+        # More overlapping faces than allowed ones prove a collision: no need to list all.
+        faces = collider.faces_in_box(extents, transform, limit=n_allowed + 1)
         hits[name] = faces[~allowed[faces]]
     parts = tuple(name for name, _, _ in boxes if len(hits[name]))
     faces = np.unique(np.concatenate([hits[name] for name, _, _ in boxes]))

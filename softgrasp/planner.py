@@ -410,9 +410,33 @@ def quadric_contact(segment, posture: Posture, pad: Pad, gripper: Gripper,
                           float(patch.eccentricity))
 
 
+def faces_under_pad(mesh, pad: Pad) -> np.ndarray:
+    """Faces whose projection along the pad normal may overlap the pad (a superset).
+
+    Every ray the patch model casts is parallel to the pad normal and starts inside the
+    pad's rectangle, so only these faces can be hit; cropping to them changes no gap.
+    """
+    local = (np.asarray(mesh.vertices) - pad.center) @ np.stack([pad.width_axis,
+                                                                 pad.height_axis]).T
+    corners = local[mesh.faces]
+    low, high = corners.min(axis=1), corners.max(axis=1)
+    half = np.array([pad.width, pad.height]) * (0.5 + 1e-9)
+    return np.flatnonzero(np.all((high >= -half) & (low <= half), axis=1))
+
+
 def mesh_contact(mesh, segment, posture, pad, gripper, resolution) -> ContactResult:
     """One pad's Winkler patch on the real mesh, with the quadric's patch beside it."""
-    patch = contact_patch(mesh, pad, gripper.press_depth, resolution, slide_to_contact=True)
+    import trimesh
+
+    under = faces_under_pad(mesh, pad)
+    # An empty crop keeps one face so the patch model sees a mesh (and reports no contact).
+    cropped = trimesh.Trimesh(mesh.vertices, mesh.faces[under if len(under) else [0]],
+                              process=False, validate=False)
+    if not len(under):
+        cropped = trimesh.Trimesh(mesh.vertices + 1e9, mesh.faces[:1], process=False,
+                                  validate=False)
+    patch = contact_patch(cropped, pad, gripper.press_depth, resolution,
+                          slide_to_contact=True)
     quadric = quadric_contact(segment, posture, pad, gripper, resolution)
     area = float(patch.area)
     elliptic = patch.in_contact and not patch.clipped and posture.surface != ELLIPTIC_CYLINDER
@@ -682,7 +706,8 @@ class _Evaluator:
             if sign not in reports:
                 t0 = time.perf_counter()
                 boxes = gripper_boxes(g, first.position, sign * first.approach, c, faces)
-                reports[sign] = (check_gripper(self.collider, boxes, target, self.seam), boxes)
+                reports[sign] = (check_gripper(self.collider, boxes, target, self.seam,
+                                               surface=segment, mesh=self.mesh), boxes)
                 self.timings["collision"] += time.perf_counter() - t0
             report, _ = reports[sign]
             if report.collided:
