@@ -26,6 +26,12 @@ _LAZY = {
     "Segment": "softgrasp.segmentation",
     "builtin_object": "softgrasp.objects",
     "builtin_names": "softgrasp.objects",
+    "plan": "softgrasp.planner",
+    "PlanResult": "softgrasp.planner",
+    "PlanSettings": "softgrasp.planner",
+    "Candidate": "softgrasp.planner",
+    "Gripper": "softgrasp.gripper",
+    "load_gripper": "softgrasp.gripper",
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]
