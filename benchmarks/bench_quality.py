@@ -1,5 +1,8 @@
 """Grasp-quality timings per two-finger soft grasp, side by side in one run.
 
+wrench_ball runs with both lower-bound certificates: "facet_pairs" (the default for two soft
+contacts, closed-form facets from two 3-D hulls) and "qhull" (6-D hulls, the general path).
+
 Run: .venv/bin/python benchmarks/bench_quality.py
 """
 
@@ -47,12 +50,20 @@ def main():
     print()
     rows = []
     for tol in (1e-2, 1e-3):
-        seconds, results = per_call(lambda g, t=tol: wrench_ball(g, [0, 0, 0], SCALE, tol=t),
-                                    sample)
-        gaps = [r.upper / r.lower - 1 for r in results]
-        status = {r.status for r in results}
-        rows.append((f"wrench_ball tol={tol:g}", seconds, np.mean([r.value for r in results]),
-                     f"max gap {max(gaps):.1e}, status {sorted(status)}"))
+        timings = {}
+        for method in ("facet_pairs", "qhull"):
+            seconds, results = per_call(
+                lambda g, t=tol, m=method: wrench_ball(g, [0, 0, 0], SCALE, tol=t, method=m),
+                sample)
+            timings[method] = seconds
+            gaps = [r.upper / r.lower - 1 for r in results]
+            status = {r.status for r in results}
+            note = (f"max gap {max(gaps):.1e}, status {sorted(status)}, "
+                    f"mean vertices {np.mean([r.hull_vertices for r in results]):.0f}")
+            if method == "qhull":
+                note += f", {seconds / timings['facet_pairs']:.1f}x facet_pairs"
+            rows.append((f"wrench_ball tol={tol:g} {method}", seconds,
+                         np.mean([r.value for r in results]), note))
     for edges in (8, 20):
         seconds, results = per_call(lambda g, e=edges: ferrari_canny(g, [0, 0, 0], SCALE,
                                                                         edges=e), sample)
@@ -60,9 +71,9 @@ def main():
                      np.mean([r.value for r in results]),
                      f"mean facets {np.mean([r.facets for r in results]):.0f}"))
     print(f"epsilon (L1, torque_scale {SCALE} m), {len(sample)} two-finger grasps")
-    print(f"  {'method':28s} {'ms/grasp':>9s} {'mean eps':>9s}")
+    print(f"  {'method':36s} {'ms/grasp':>9s} {'mean eps':>9s}")
     for name, seconds, mean, note in rows:
-        print(f"  {name:28s} {seconds * 1e3:9.2f} {mean:9.5f}   {note}")
+        print(f"  {name:36s} {seconds * 1e3:9.2f} {mean:9.5f}   {note}")
 
 
 if __name__ == "__main__":

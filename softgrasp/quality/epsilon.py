@@ -17,11 +17,16 @@ Bounds (derivations in ``docs/quality.md``):
   from a seeded sample and a local descent whose every step is one SOCP,
   ``min h(u) s.t. d·u = 1`` (its minimiser ``u`` gives ``h(u/||u||) <= h(d)``).
 - lower: every support point of ``W`` lies in ``W``, so the polytope ``P`` they span is
-  inside ``W`` and its inradius (the smallest facet offset qhull reports, when the origin is
-  interior) is at most ``eps``. ``P`` is refined where it is weakest: at each round the
-  support points in the normals of the facets nearer than ``upper / (1 + tol)`` are added
-  (each such normal is also an upper-bound candidate), until ``upper / lower - 1 <= tol``.
-  Only the region near the weakest directions is ever refined, so the hull stays small.
+  inside ``W`` and its inradius (when the origin is interior) is at most ``eps``. ``P`` is
+  refined where it is weakest: the support points in the normals of the facets nearer than
+  ``upper / (1 + tol)`` are added (each such normal is also an upper-bound candidate), until
+  ``upper / lower - 1 <= tol``. Two ways to get the facets:
+
+  * ``method="facet_pairs"`` (L1, two soft contacts; the default there): ``P`` is
+    ``conv(P_1, P_2)`` with ``P_i`` inscribed in ``E_i``, and its facets are enumerated in
+    closed form from the facets and edges of two 3-D hulls (``two_finger``), no 6-D hull;
+  * ``method="qhull"`` (any grasp): qhull on the 6-D support points, the smallest facet
+    offset it reports.
 """
 
 from __future__ import annotations

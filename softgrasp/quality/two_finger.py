@@ -16,16 +16,17 @@ Instead of asking qhull for the facets of a 6-D polytope (thousands of them), th
 - ``h_Q(u) = max(c_1·u + max_{v in V_1} v·y_1, c_2·u + max_{v in V_2} v·y_2)``, and a facet
   normal of ``Q`` makes both terms equal and puts ``(y_1, y_2)`` on a 1-D normal cone:
   a facet of ``conv(V_1)`` with a facet of ``conv(V_2)`` (``y_i = s_i n_i``, the ratio
-  ``s_1 : s_2`` fixed by ``w·y = 0``), the whole ``P_1`` with an edge of ``conv(V_2)``
-  (``y_1 = 0``, ``y_2`` in the edge's wedge of normals, on ``w·y = 0``) and vice versa, or,
-  in the degenerate case where a facet normal lies on ``w·y = 0``, a facet with the whole
-  other polytope. The remaining coordinate ``t`` follows from the equality of the two terms.
+  ``s_1 : s_2`` fixed by ``w·y = 0``; one ``s_i`` is 0 when that facet normal lies on
+  ``w·y = 0``), or the whole ``P_1`` with an edge of ``conv(V_2)`` (``y_1 = 0``, ``y_2`` in
+  the edge's wedge of normals, on ``w·y = 0``) and vice versa. The remaining coordinate
+  ``t`` follows from the equality of the two terms.
 
 That list holds every facet normal of ``Q`` (a dimension count on the normal fan; proof in
-``docs/quality.md``), every candidate's value is an exact support value of ``Q``, so the
-smallest candidate offset is the inradius of ``Q``. Weak facets are refined where they are
-weak by adding their normals ``n_i`` (the support points of ``E_i`` in the facet's
-direction) to ``V_i``: Kelley's cutting planes, only near the weakest directions.
+``docs/quality.md``) and every candidate's offset is a support value of ``Q`` at that
+direction (never an overestimate), so the smallest candidate offset is the inradius of
+``Q``. Weak facets are refined by adding their normals ``n_i`` (the support points of
+``E_i`` in the facet's direction) to ``V_i``: Kelley's cutting planes, only near the
+weakest directions.
 """
 
 from __future__ import annotations
@@ -37,8 +38,8 @@ from scipy.spatial import ConvexHull, QhullError
 
 _RANK_TOLERANCE = 1e-9
 _GAP_TOLERANCE = 1e-9
-_INITIAL_POINTS = 24
-_POINTS_PER_ROUND = 32
+_INITIAL_POINTS = 20
+_POINTS_PER_ROUND = 20
 _FLAT_FACET = 1e-12  # 1 - cos of the smallest spacing of added points (~1.4e-6 rad)
 _ROUNDING = 256 * np.finfo(float).eps  # allowance per unit of conditioning and size
 
@@ -289,10 +290,10 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
 
 
 def _fresh(points: np.ndarray, hull: SphereHull) -> np.ndarray:
-    """The unit vectors of ``points`` not already (to ~1e-6 rad) among the hull's points."""
+    """The unit vectors of ``points`` not already (to ~1e-6 rad) among the hull's or earlier."""
     points = points[np.isfinite(points).all(axis=1)]
     if len(points) == 0:
         return points
-    points = np.unique(points, axis=0)
-    distinct = (points @ hull.points.T).max(axis=1) < 1.0 - _FLAT_FACET
-    return points[distinct]
+    repeated = np.triu(points @ points.T >= 1.0 - _FLAT_FACET, 1).any(axis=0)
+    known = (points @ hull.points.T).max(axis=1) >= 1.0 - _FLAT_FACET
+    return points[~(repeated | known)]
