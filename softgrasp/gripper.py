@@ -190,10 +190,6 @@ def gripper_from_dict(data: dict, units: str = "m", source: str = "gripper") -> 
     if unknown:
         raise GripperError(f"{source}: unknown gripper field {unknown[0]!r}; "
                            f"valid fields: {', '.join(names)}")
-    missing = [n for n in names if n not in data and n not in _OPTIONAL]
-    if missing:
-        raise GripperError(f"{source}: missing gripper field {missing[0]!r} "
-                           f"(lengths in {units})")
     values = {}
     for name, value in data.items():
         if isinstance(value, bool) or not isinstance(value, (int, float)):
@@ -203,6 +199,10 @@ def gripper_from_dict(data: dict, units: str = "m", source: str = "gripper") -> 
             raise GripperError(f"{source}: gripper field {name!r}: must not be negative, "
                                f"got {value!r}")
         values[name] = float(value) if name in _UNITLESS else float(value) * scale
+    missing = [n for n in names if n not in data and n not in _OPTIONAL]
+    if missing:
+        raise GripperError(f"{source}: missing gripper field {missing[0]!r} "
+                           f"(lengths in {units})")
     try:
         return Gripper(**values)
     except GripperError as exc:
