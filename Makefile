@@ -10,6 +10,8 @@ DEBIAN_LIBS := libusb-1.0-0 libgl1
 demo: $(STAMP)
 	$(PY) -m softgrasp decompose duck --units mm --json figures/demo_duck_segments.json \
 		--figure figures/demo_duck_segments.png --colored-mesh figures/demo_duck_segments.ply --force
+	$(PY) -m softgrasp plan duck --units mm --json figures/demo_duck_plan.json \
+		--figure figures/demo_duck_plan.png --top 3 --force
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -29,7 +29,8 @@ import numpy as np
 from .planner import FC_EDGES, STATUSES, Candidate, PlanResult, initial_pads
 from .report import SCHEMA_VERSION, _list, _num, segmentation_to_dict
 
-__all__ = ["candidate_to_dict", "plan_to_dict", "plot_candidates", "plot_plan"]
+__all__ = ["candidate_to_dict", "distinct_grasps", "plan_to_dict", "plot_candidates",
+           "plot_plan"]
 
 QUALITY_KEYS = ("epsilon", "epsilon_bounds", "epsilon_status", "epsilon_ciocarlie",
                 "epsilon_ciocarlie_bounds", "epsilon_ciocarlie_status", "epsilon_point",
@@ -320,9 +321,24 @@ def plot_candidates(result: PlanResult, candidates, path: str, titles=None,
     plt.close(fig)
 
 
+def distinct_grasps(candidates) -> list:
+    """Drop candidates that repeat an earlier one with the closing direction reversed.
+
+    Turning the closing direction by 180 degrees only swaps the two (identical) fingers:
+    the same physical grasp, with the same quality.
+    """
+    seen, out = set(), []
+    for c in candidates:
+        key = (c.posture.geometry_key, tuple(np.round(c.approach, 9)))
+        if key not in seen:
+            seen.add(key)
+            out.append(c)
+    return out
+
+
 def plot_plan(result: PlanResult, path: str, top: int = 3) -> None:
-    """The ``top`` best grasps of a plan (or a note that none passed)."""
-    best = result.best(top)
+    """The ``top`` best distinct grasps of a plan (or a note that none passed)."""
+    best = distinct_grasps(result.ranked)[:top]
     titles = [f"rank {c.rank}" for c in best]
     plot_candidates(result, best, path, titles=titles,
                     suptitle=f"{result.loaded.source}: {result.message}")
