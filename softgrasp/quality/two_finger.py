@@ -39,7 +39,8 @@ from scipy.spatial import ConvexHull, QhullError
 _RANK_TOLERANCE = 1e-9
 _GAP_TOLERANCE = 1e-9
 _INITIAL_POINTS = 20
-_POINTS_PER_ROUND = 20
+_POINTS_PER_ROUND = 20  # new support points per contact and round
+_WEAK_POOL = 2000  # weakest candidates searched for distinct faces to refine
 _FLAT_FACET = 1e-12  # 1 - cos of the smallest spacing of added points (~1.4e-6 rad)
 _ROUNDING = 256 * np.finfo(float).eps  # allowance per unit of conditioning and size
 
@@ -174,6 +175,7 @@ class FaceNormals:
             na, nb = hull.normals[hull.edge_a], hull.normals[hull.edge_b]
             alpha, beta = nb @ w_side, -(na @ w_side)
             keep = alpha * beta >= 0
+            kept = np.flatnonzero(keep)
             flip = np.where(alpha + beta >= 0, 1.0, -1.0)
             alpha, beta = (flip * alpha)[keep], (flip * beta)[keep]
             wedge = alpha[:, None] * na[keep] + beta[:, None] * nb[keep]
@@ -186,11 +188,33 @@ class FaceNormals:
             norm2 = np.einsum("ij,jk,ik->i", y, G, y) + t * t
             with np.errstate(divide="ignore", invalid="ignore"):
                 offset = np.where(norm2 > (1e-24 * g.size) ** 2, h / np.sqrt(norm2), np.inf)
-            blocks.append(("edge", (side, y, t)))
+            blocks.append(("edge", (side, y, t, kept + len(hull.normals))))
             offsets.append(offset)
         self.offsets = np.concatenate(offsets)
         self._blocks = blocks
         self._starts = np.cumsum([0] + [len(o) for o in offsets])
+
+    def faces(self, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Which face of each ``conv(V_i)`` the candidates ``indices`` come from.
+
+        Facet ``k`` has id ``k``, edge ``e`` has id ``len(normals) + e``, and ``-1`` marks
+        ``y_i = 0`` (the whole polytope, no support point to add).
+        """
+        ids = np.full((2, len(indices)), -1)
+        block_of = np.searchsorted(self._starts, indices, side="right") - 1
+        for number, (kind, payload) in enumerate(self._blocks):
+            mine = np.flatnonzero(block_of == number)
+            if len(mine) == 0:
+                continue
+            local = indices[mine] - self._starts[number]
+            if kind == "pair":
+                i, j = payload[0], payload[1]
+                row, col = np.divmod(local, len(j))
+                ids[0, mine], ids[1, mine] = i[row], j[col]
+            else:
+                side, edge_ids = payload[0], payload[3]
+                ids[side - 1, mine] = edge_ids[local]
+        return ids[0], ids[1]
 
     def select(self, indices: np.ndarray):
         """``(y (n, 6), t (n,), v_1 (n, 3), v_2 (n, 3))`` of the candidates ``indices``.
@@ -213,7 +237,7 @@ class FaceNormals:
                 y[mine, 3:] = s2[row, None] * self.normals_2[j[col]]
                 t[mine] = tt[row, col]
             else:
-                _, yy, tt = payload
+                _, yy, tt, _ = payload
                 y[mine], t[mine] = yy[local], tt[local]
         points = []
         for part in (y[:, :3], y[:, 3:]):
@@ -260,10 +284,10 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
             break
         vertices = hull_1.vertex_count + hull_2.vertex_count
         found = geometry.candidates(hull_1, hull_2)
-        count = min(_POINTS_PER_ROUND, len(found.offsets))
-        weakest = np.argpartition(found.offsets, count - 1)[:count]
+        pool = min(_WEAK_POOL, len(found.offsets))
+        weakest = np.argpartition(found.offsets, pool - 1)[:pool]
         weakest = weakest[np.argsort(found.offsets[weakest])]
-        y, t, support_1, support_2 = found.select(weakest)
+        y, t, _, _ = found.select(weakest[:_POINTS_PER_ROUND])
         U = geometry.direction(y, t)
         # The closed-form offsets must agree with the vertices' support: a cheap guard
         # against any slip in the enumeration's algebra (it never fires in the tests).
@@ -279,13 +303,21 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
         if lower > 0 and upper <= lower * (1.0 + tol):
             converged = True
             break
-        weak = found.offsets[weakest] < upper / (1.0 + tol)
-        new_1 = _fresh(support_1[weak], hull_1)
-        new_2 = _fresh(support_2[weak], hull_2)
-        if len(new_1) + len(new_2) == 0:
+        # Refine each polytope at its own weakest faces: many weak facet pairs can share one
+        # face of one hull (a nearly flat ellipsoid), and that hull must not starve.
+        weak = weakest[found.offsets[weakest] < upper / (1.0 + tol)]
+        new = []
+        for side, (ids, hull) in enumerate(zip(found.faces(weak), (hull_1, hull_2),
+                                                strict=True)):
+            _, first = np.unique(ids, return_index=True)
+            first = np.sort(first[ids[first] >= 0])[:_POINTS_PER_ROUND]
+            y_chosen = found.select(weak[first])[0][:, 3 * side: 3 * side + 3]
+            lengths = np.linalg.norm(y_chosen, axis=1, keepdims=True)
+            new.append(_fresh(y_chosen / np.maximum(lengths, 1e-300), hull))
+        if len(new[0]) + len(new[1]) == 0:
             break
-        points_1 = np.concatenate([points_1, new_1])
-        points_2 = np.concatenate([points_2, new_2])
+        points_1 = np.concatenate([points_1, new[0]])
+        points_2 = np.concatenate([points_2, new[1]])
     return TwoFingerBounds(lower, upper, direction, converged, reliable, vertices, rounds)
 
 
