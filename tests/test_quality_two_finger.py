@@ -203,3 +203,27 @@ def test_bad_method_arguments_name_themselves():
         wrench_ball(hard, [0, 0, 0], SCALE, method="facet_pairs")
     with pytest.raises(ValueError, match="max_iterations"):
         wrench_ball(soft, [0, 0, 0], SCALE, max_iterations=0)
+
+
+def test_nearly_hard_pad_converges_with_few_points():
+    """en = 1.2e-4 m flattens one ellipsoid; weak facet pairs then share faces of that hull.
+
+    Refining each hull at its own distinct weak faces keeps the polytope small (before that
+    fix this grasp needed 1 200 hull points and 58 rounds).
+    """
+    contacts = [Contact([0.000452, 0.00035, 0.005017], [-0.0759, -0.0838, -0.9936], 1.013,
+                        0.00864),
+                Contact([-0.000298, -0.000837, -0.004971], [-0.1597, 0.1271, 0.979], 1.252,
+                        0.000122)]
+    center, scale = np.array([0.002093, -0.00025, 0.001952]), 0.0103
+    result = wrench_ball(contacts, center, scale)
+    assert result.method == "facet_pairs" and result.status == "optimal"
+    assert result.hull_vertices < 400
+    # qhull needs ~60 rounds (20 s) here; a few rounds still give valid, wider bounds.
+    reference = wrench_ball(contacts, center, scale, method="qhull", max_iterations=4)
+    assert result.lower <= reference.upper and reference.lower <= result.upper
+    c, B = unit_wrench_sets(contacts, center, scale)
+    U = np.random.default_rng(0).normal(size=(20_000, 6))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    sampled = WrenchSpace(c, B, "L1").support(U).min()
+    assert result.lower <= sampled and result.upper <= sampled * (1 + 1e-9)
