@@ -274,11 +274,15 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
     subtracted), the best ``upper`` and its ``direction``.
     """
     points_1 = points_2 = fibonacci_sphere(_INITIAL_POINTS)
+    hull_1 = hull_2 = None  # rebuilt only after new points
     lower, converged, reliable, vertices, rounds = 0.0, False, True, 0, 0
     while rounds < max_iterations:
         rounds += 1
         try:
-            hull_1, hull_2 = SphereHull(points_1), SphereHull(points_2)
+            if hull_1 is None:
+                hull_1 = SphereHull(points_1)
+            if hull_2 is None:
+                hull_2 = hull_1 if points_2 is points_1 else SphereHull(points_2)
         except QhullError:
             reliable = False
             break
@@ -306,24 +310,28 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
         # Refine each polytope at its own weakest faces: many weak facet pairs can share one
         # face of one hull (a nearly flat ellipsoid), and that hull must not starve.
         weak = weakest[found.offsets[weakest] < upper / (1.0 + tol)]
-        new = []
-        for side, (ids, hull) in enumerate(zip(found.faces(weak), (hull_1, hull_2),
-                                                strict=True)):
+        chosen = []
+        for ids in found.faces(weak):
             _, first = np.unique(ids, return_index=True)
-            first = np.sort(first[ids[first] >= 0])[:_POINTS_PER_ROUND]
-            y_chosen = found.select(weak[first])[0][:, 3 * side: 3 * side + 3]
-            lengths = np.linalg.norm(y_chosen, axis=1, keepdims=True)
-            new.append(_fresh(y_chosen / np.maximum(lengths, 1e-300), hull))
-        if len(new[0]) + len(new[1]) == 0:
+            chosen.append(np.sort(first[ids[first] >= 0])[:_POINTS_PER_ROUND])
+        y_chosen = found.select(weak[np.concatenate(chosen)])[0]
+        part_1, part_2 = y_chosen[:len(chosen[0]), :3], y_chosen[len(chosen[0]):, 3:]
+        new_1, new_2 = _fresh(part_1, hull_1), _fresh(part_2, hull_2)
+        if len(new_1) + len(new_2) == 0:
             break
-        points_1 = np.concatenate([points_1, new[0]])
-        points_2 = np.concatenate([points_2, new[1]])
+        if len(new_1):
+            points_1 = np.concatenate([points_1, new_1])
+            hull_1 = None
+        if len(new_2):
+            points_2 = np.concatenate([points_2, new_2])
+            hull_2 = None
     return TwoFingerBounds(lower, upper, direction, converged, reliable, vertices, rounds)
 
 
-def _fresh(points: np.ndarray, hull: SphereHull) -> np.ndarray:
-    """The unit vectors of ``points`` not already (to ~1e-6 rad) among the hull's or earlier."""
-    points = points[np.isfinite(points).all(axis=1)]
+def _fresh(directions: np.ndarray, hull: SphereHull) -> np.ndarray:
+    """Unit vectors along ``directions`` not already (to ~1e-6 rad) among the hull's or earlier."""
+    lengths = np.linalg.norm(directions, axis=1, keepdims=True)
+    points = directions[lengths[:, 0] > 0] / lengths[lengths[:, 0] > 0]
     if len(points) == 0:
         return points
     repeated = np.triu(points @ points.T >= 1.0 - _FLAT_FACET, 1).any(axis=0)
