@@ -179,10 +179,22 @@ def _read_file(path: str):
             f"{path}: unsupported file type {suffix!r}; expected one of {list(MESH_SUFFIXES)}"
         )
     try:
-        loaded = trimesh.load(path, force="mesh", process=False)
+        loaded = trimesh.load(path, process=False)
     except Exception as exc:  # trimesh raises many kinds; the user needs the file and reason
         reason = f"{type(exc).__name__}: {exc}"
         raise MeshError(f"{path}: could not be read as a mesh ({reason})") from None
-    if isinstance(loaded, trimesh.PointCloud) or not hasattr(loaded, "faces"):
-        raise MeshError(f"{path}: the file holds no triangle faces (is it a point cloud?)")
+    if isinstance(loaded, trimesh.Scene):
+        parts = list(loaded.dump()) if loaded.geometry else []
+        meshes = [g for g in parts if isinstance(g, trimesh.Trimesh)]
+        if not meshes:
+            if parts:
+                raise MeshError(f"{path}: the file holds points but no triangle faces "
+                                "(is it a point cloud?)")
+            raise MeshError(f"{path}: the file holds no geometry")
+        loaded = trimesh.util.concatenate(meshes)
+    if isinstance(loaded, trimesh.PointCloud):
+        raise MeshError(f"{path}: the file holds points but no triangle faces "
+                        "(is it a point cloud?)")
+    if not hasattr(loaded, "faces"):
+        raise MeshError(f"{path}: the file holds no triangle mesh ({type(loaded).__name__})")
     return np.asarray(loaded.vertices), np.asarray(loaded.faces)

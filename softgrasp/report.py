@@ -84,7 +84,7 @@ def segmentation_to_dict(result: Segmentation) -> dict:
         "threshold": _num(result.threshold / s**2),
         "parameters": {
             "shape_weight": p.shape_weight,
-            "tie_fraction": p.tie_fraction,
+            "tie_tolerance": p.tie_tolerance,
             "plane_ratio": p.plane_ratio,
             "flat_tol": p.flat_tol,
             "rank_tol": p.rank_tol,

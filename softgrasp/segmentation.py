@@ -59,9 +59,11 @@ class DecompositionParams:
         None: ``(5e-3 · half-diagonal)²``.
     shape_weight : float
         Weight of the compactness term that orders tied merges (0 disables it).
-    tie_fraction : float
-        Merges whose fit error is below this fraction of the threshold count as equally
-        good; among them the smallest, most compact union goes first.
+    tie_tolerance : float
+        Merges whose RMS error is below this fraction of the object's half-diagonal count
+        as equally good (they fit to within the mesh's own faceting); among them the
+        smallest, most compact union goes first. Independent of the threshold, so the
+        merge tree serves every threshold.
     plane_ratio : float
         A region is a plane when the best plane's error is within this factor of the
         best quadric's.
@@ -74,7 +76,7 @@ class DecompositionParams:
 
     threshold: float | None = None
     shape_weight: float = 1.0
-    tie_fraction: float = 0.05
+    tie_tolerance: float = 1e-3
     plane_ratio: float = 2.0
     flat_tol: float = 0.005
     rank_tol: float = RANK_TOL
@@ -83,7 +85,7 @@ class DecompositionParams:
         t = self.threshold
         if t is not None and not (np.isfinite(t) and t > 0):
             raise ValueError(f"threshold: must be a positive number, got {t!r}")
-        for name in ("shape_weight", "tie_fraction", "plane_ratio", "flat_tol", "rank_tol"):
+        for name in ("shape_weight", "tie_tolerance", "plane_ratio", "flat_tol", "rank_tol"):
             v = getattr(self, name)
             if not (np.isfinite(v) and v >= 0):
                 raise ValueError(f"{name}: must be a non-negative number, got {v!r}")
@@ -297,7 +299,8 @@ def build_merge_tree(
     perimeter[:n] = face_perimeter
     alive[:n] = True
     t_norm = threshold / scale**2
-    floor = max(ERROR_FLOOR, params.tie_fraction * t_norm)
+    # Normalised units: the half-diagonal is 1.
+    floor = max(ERROR_FLOOR, params.tie_tolerance**2)
     args = (floor, params.shape_weight, params.rank_tol)
     adjacency, heap = _kernels.init_state(
         n, fa.astype(np.int64), fb.astype(np.int64), elen, node_area, perimeter,
