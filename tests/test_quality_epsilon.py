@@ -37,7 +37,8 @@ def sampled_minimum(contacts, norm="L1", count=40_000, seed=0):
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 @pytest.mark.parametrize(("norm", "method", "expected"), [
-    ("L1", "auto", "facet_pairs"), ("L1", "qhull", "qhull"), ("Linf", "auto", "qhull")])
+    ("L1", "auto", "facet_pairs"), ("L1", "qhull", "qhull"),
+    ("Linf", "auto", "facet_pairs"), ("Linf", "qhull", "qhull")])
 def test_certificate_brackets_independent_estimates(seed, norm, method, expected):
     contacts = tilted_pair(seed)
     result = wrench_ball(contacts, [0, 0, 0], SCALE, norm=norm, tol=1e-2, method=method)

@@ -102,6 +102,52 @@ def test_closed_form_inradius_on_symmetric_degenerate_sets():
                 assert found.offsets.min() == pytest.approx(reference, rel=1e-9, abs=1e-12)
 
 
+def minkowski_offset(c, B, points_1, points_2):
+    """Signed inradius of conv(0, P_1) + conv(0, P_2) from a 6-D qhull (the reference)."""
+    first = np.concatenate([np.zeros((1, 6)), c[0] + points_1 @ B[0].T])
+    second = np.concatenate([np.zeros((1, 6)), c[1] + points_2 @ B[1].T])
+    points = (first[:, None] + second[None]).reshape(-1, 6)
+    return float((-ConvexHull(points).equations[:, 6]).min())
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_closed_form_linf_inradius_equals_qhull(seed):
+    """Linf: with the origin interior (L1 offsets positive) the list is complete too."""
+    rng = np.random.default_rng(50 + seed)
+    checked = 0
+    for trial in range(10):
+        contacts = squeeze() if trial == 0 else random_pair(rng, through_centre=trial % 3 == 0)
+        c, B = unit_wrench_sets(contacts, rng.normal(size=3) * 0.003, SCALE)
+        geometry = TwoContactGeometry(c, B)
+        points_1 = unit_vectors(rng, int(rng.integers(10, 16)))
+        points_2 = SYMMETRIC_SETS[1] if trial % 4 == 0 else unit_vectors(rng, 10)
+        hull_1, hull_2 = SphereHull(points_1), SphereHull(points_2)
+        reference = minkowski_offset(c, B, points_1, points_2)
+        if FaceNormals(geometry, hull_1, hull_2, "L1").offsets.min() > 0:
+            found = FaceNormals(geometry, hull_1, hull_2, "Linf")
+            assert found.offsets.min() == pytest.approx(reference, rel=1e-9)
+            checked += 1
+        else:  # origin on the boundary of the Minkowski sum: its inradius is 0
+            assert reference <= 1e-12
+    assert checked >= 3
+
+
+@pytest.mark.parametrize("seed", [100, 101, 104])
+def test_random_soft_pairs_linf_certificate(seed):
+    rng = np.random.default_rng(seed)
+    contacts = random_pair(rng, through_centre=seed % 2 == 0)
+    fast = wrench_ball(contacts, [0, 0, 0], SCALE, norm="Linf", tol=1e-2)
+    assert fast.method == "facet_pairs" and fast.status == "optimal"
+    assert 0 < fast.lower <= fast.upper <= fast.lower * (1 + 1e-2)
+    c, B = unit_wrench_sets(contacts, np.zeros(3), SCALE)
+    U = np.random.default_rng(0).normal(size=(20_000, 6))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    sampled = WrenchSpace(c, B, "Linf").support(U).min()
+    assert fast.lower <= sampled and fast.upper <= sampled * (1 + 1e-9)
+    # The L1 space is inside the Linf one.
+    assert fast.lower >= wrench_ball(contacts, [0, 0, 0], SCALE).upper / (1 + 1e-2) ** 2
+
+
 def test_selected_normals_reproduce_their_offsets():
     rng = np.random.default_rng(11)
     contacts = random_pair(rng)
@@ -178,8 +224,7 @@ def test_method_selection_and_fallbacks():
     soft = squeeze()
     assert wrench_ball(soft, [0, 0, 0], SCALE).method == "facet_pairs"
     assert wrench_ball(soft, [0, 0, 0], SCALE, method="qhull").method == "qhull"
-    linf = wrench_ball(soft, [0, 0, 0], SCALE, norm="Linf", max_iterations=1)
-    assert linf.method == "qhull"
+    assert wrench_ball(soft, [0, 0, 0], SCALE, norm="Linf").method == "facet_pairs"
     mixed = [soft[0], Contact([0.04, 0, 0], [-1, 0, 0], 0.5, 0.0, "hard")]
     assert wrench_ball(mixed, [0, 0, 0], SCALE).method == "qhull"
     three = soft + [Contact([0, 0.04, 0], [0, -1, 0], 0.5, 0.01)]
@@ -197,7 +242,7 @@ def test_bad_method_arguments_name_themselves():
     with pytest.raises(ValueError, match="method"):
         wrench_ball(soft, [0, 0, 0], SCALE, method="sdp")
     with pytest.raises(ValueError, match="method='facet_pairs'"):
-        wrench_ball(soft, [0, 0, 0], SCALE, norm="Linf", method="facet_pairs")
+        wrench_ball(soft + [soft[0]], [0, 0, 0], SCALE, method="facet_pairs")
     hard = [Contact(c.position, c.normal, 0.5, 0.0, "hard") for c in soft]
     with pytest.raises(ValueError, match="method='facet_pairs'"):
         wrench_ball(hard, [0, 0, 0], SCALE, method="facet_pairs")

@@ -376,16 +376,14 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
     if method not in METHODS:
         raise ValueError(f"method must be one of {METHODS}, got {method!r}")
     if method == "facet_pairs" and (
-            norm != "L1" or len(contacts) != 2
-            or any(contact.cone_dimension != 4 for contact in contacts)):
+            len(contacts) != 2 or any(contact.cone_dimension != 4 for contact in contacts)):
         raise ValueError(
-            "method='facet_pairs' needs norm='L1' and exactly two soft contacts with "
-            f"mu > 0 and en > 0, got norm={norm!r} and "
-            f"{[(c.model, c.mu, c.en) for c in contacts]!r}")
+            "method='facet_pairs' needs exactly two soft contacts with mu > 0 and en > 0, "
+            f"got {[(c.model, c.mu, c.en) for c in contacts]!r}")
     c, B = unit_wrench_sets(contacts, center, torque_scale)
     space = WrenchSpace(c, B, norm)
-    pairs = (method != "qhull" and norm == "L1" and len(contacts) == 2
-             and TwoContactGeometry.applicable(c, B))
+    pairs = (method != "qhull" and len(contacts) == 2
+             and TwoContactGeometry.applicable(c, B, norm))
     chosen = "facet_pairs" if pairs else "qhull"
 
     samples = _sample_directions(_SAMPLE_SIZE)
@@ -411,7 +409,7 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
 
     if pairs:
         bounds = two_finger_bounds(TwoContactGeometry(c, B), space.support, upper, u_best,
-                                   tol, max_iterations)
+                                   tol, max_iterations, norm)
         # The polytope's weakest normal is within tol of the global minimum; the descent
         # only polishes it into a local minimum (value accurate far below tol).
         u_best, upper, used = _descend(space, bounds.direction, bounds.upper, backend)

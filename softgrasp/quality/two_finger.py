@@ -96,8 +96,11 @@ class TwoContactGeometry:
         self.rounding = _ROUNDING * condition * size
 
     @staticmethod
-    def applicable(c: np.ndarray, B: np.ndarray) -> bool:
-        """Rank exactly 5 for ``[B_1 B_2]``, each ``B_i`` of rank 3 and ``c_1·u0 != c_2·u0``."""
+    def applicable(c: np.ndarray, B: np.ndarray, norm: str = "L1") -> bool:
+        """Rank exactly 5 for ``[B_1 B_2]``, each ``B_i`` of rank 3 and ``c_1·u0 != c_2·u0``.
+
+        ``norm="Linf"`` also needs ``c_i·u0 != 0`` for both contacts.
+        """
         if c.shape[0] != 2:
             return False
         for block in B:
@@ -108,43 +111,50 @@ class TwoContactGeometry:
         left, values, _ = np.linalg.svd(stacked)
         if values[4] <= _RANK_TOLERANCE * values[0] or values[5] > _RANK_TOLERANCE * values[0]:
             return False
-        gap = abs(float((c[0] - c[1]) @ left[:, 5]))
-        return gap > _GAP_TOLERANCE * float(np.abs(c).max())
+        along = c @ left[:, 5]
+        smallest = abs(along[0] - along[1]) if norm == "L1" else np.abs(along).min()
+        return bool(smallest > _GAP_TOLERANCE * float(np.abs(c).max()))
 
-    def candidates(self, hull_1: SphereHull, hull_2: SphereHull) -> FaceNormals:
-        """Every facet normal of ``Q = conv(P_1, P_2)`` (and a few other face normals)."""
-        return FaceNormals(self, hull_1, hull_2)
+    def candidates(self, hull_1: SphereHull, hull_2: SphereHull, norm="L1") -> FaceNormals:
+        """Every facet normal of the inner polytope (and a few other face normals)."""
+        return FaceNormals(self, hull_1, hull_2, norm)
 
     def direction(self, y: np.ndarray, t: np.ndarray) -> np.ndarray:
         """Unit wrench directions ``u`` (N, 6) of coordinates ``(y, t)``."""
         U = y @ self.T.T + t[:, None] * self.u0[None, :]
         return U / np.linalg.norm(U, axis=1, keepdims=True)
 
-    def polytope_support(self, U: np.ndarray, points_1, points_2) -> np.ndarray:
+    def polytope_support(self, U: np.ndarray, points_1, points_2, norm="L1") -> np.ndarray:
         """``h_Q(u)`` evaluated from the vertices, the independent check of the closed form."""
         first = U @ self.c[0] + ((U @ self.B[0]) @ points_1.T).max(axis=1)
         second = U @ self.c[1] + ((U @ self.B[1]) @ points_2.T).max(axis=1)
-        return np.maximum(first, second)
+        if norm == "L1":
+            return np.maximum(first, second)
+        return np.maximum(0.0, first) + np.maximum(0.0, second)
 
 
 class FaceNormals:
     """Candidate normals of ``Q`` in coordinates ``u = T y + t u0``, with their offsets.
+
+    ``norm="L1"``: ``Q = conv(P_1, P_2)``, ``h_Q = max(H_1, H_2)`` and a facet normal has
+    ``H_1 = H_2``. ``norm="Linf"``: ``Q = conv(0, P_1) + conv(0, P_2)``, ``h_Q = max(0, H_1) +
+    max(0, H_2)`` and, when the origin is interior, a facet normal has ``H_1 = 0 < H_2`` or
+    ``H_2 = 0 < H_1`` (or is ``±u0``); ``H_i(u) = c_i·u + max_{v in V_i} v·y_i``.
 
     ``offsets`` holds ``h_Q(u) / ||u||`` for every candidate (``inf`` where the candidate
     degenerates to ``u = 0``); :meth:`select` rebuilds ``(y, t)`` only for the few asked for,
     since the facet-pair blocks are large and only their offsets are needed in full.
     """
 
-    def __init__(self, geometry: TwoContactGeometry, hull_1: SphereHull, hull_2: SphereHull):
-        self.geometry = geometry
-        g = geometry
+    def __init__(self, geometry: TwoContactGeometry, hull_1: SphereHull, hull_2: SphereHull,
+                 norm: str = "L1"):
+        self.geometry = g = geometry
         w1, w2 = g.w[:3], g.w[3:]
-        a1, delta_a = g.a[0], g.a[0] - g.a[1]
-        delta_g = g.g[0] - g.g[1]
         G = g.gram
         n1, d1, n2, d2 = hull_1.normals, hull_1.offsets, hull_2.normals, hull_2.offsets
         self.normals_1, self.normals_2 = n1, n2
         x1, x2 = n1 @ w1, n2 @ w2
+        closures = ("equal",) if norm == "L1" else ("zero_1", "zero_2")
         blocks, offsets = [], []
 
         # Facet i of conv(V_1) with facet j of conv(V_2): y = (s1 n1_i, s2 n2_j); w·y = 0
@@ -156,18 +166,17 @@ class FaceNormals:
                 continue
             s1 = np.abs(x2[j])[None, :]
             s2 = np.abs(x1[i])[:, None]
-            t = -(s1 * (n1[i] @ delta_a[:3] + d1[i])[:, None]
-                  + s2 * (n2[j] @ delta_a[3:] - d2[j])[None, :]) / delta_g
-            h = (s1 * (n1[i] @ a1[:3] + d1[i])[:, None] + s2 * (n2[j] @ a1[3:])[None, :]
-                 + t * g.g[0])
+            # a_k·y and the nonlinear parts max_v v·y_k = s_k d_k, as outer sums.
+            linear = [s1 * (n1[i] @ a[:3])[:, None] + s2 * (n2[j] @ a[3:])[None, :] for a in g.a]
+            nonlinear = [s1 * d1[i][:, None], s2 * d2[j][None, :]]
             q11 = np.einsum("ij,jk,ik->i", n1[i], G[:3, :3], n1[i])
             q22 = np.einsum("ij,jk,ik->i", n2[j], G[3:, 3:], n2[j])
             q12 = n1[i] @ G[:3, 3:] @ n2[j].T
-            norm2 = s1 * s1 * q11[:, None] + 2.0 * s1 * s2 * q12 + s2 * s2 * q22[None, :] + t * t
-            with np.errstate(divide="ignore", invalid="ignore"):
-                offset = np.where(norm2 > 0, h / np.sqrt(norm2), np.inf)
-            blocks.append(("pair", (i, j, s1[0], s2[:, 0], t)))
-            offsets.append(offset.ravel())
+            norm2_y = s1 * s1 * q11[:, None] + 2.0 * s1 * s2 * q12 + s2 * s2 * q22[None, :]
+            for closure in closures:
+                t, offset = self._close(closure, linear, nonlinear, norm2_y)
+                blocks.append(("pair", (i, j, s1[0], s2[:, 0], t)))
+                offsets.append(offset.ravel())
 
         # The whole P_1 (y_1 = 0) with an edge of conv(V_2), whose normals form the wedge
         # alpha n_a + beta n_b; w·y = 0 fixes alpha : beta. And the mirror case.
@@ -182,17 +191,43 @@ class FaceNormals:
             reach = np.einsum("ij,ij->i", hull.edge_points[keep], wedge)
             zeros = np.zeros_like(wedge)
             y = np.concatenate([wedge, zeros] if side == 1 else [zeros, wedge], axis=1)
-            extra = reach if side == 1 else -reach  # nonlinear part of h_1 - h_2
-            t = -(y @ delta_a + extra) / delta_g
-            h = y @ a1 + t * g.g[0] + (reach if side == 1 else 0.0)
-            norm2 = np.einsum("ij,jk,ik->i", y, G, y) + t * t
-            with np.errstate(divide="ignore", invalid="ignore"):
-                offset = np.where(norm2 > (1e-24 * g.size) ** 2, h / np.sqrt(norm2), np.inf)
-            blocks.append(("edge", (side, y, t, kept + len(hull.normals))))
-            offsets.append(offset)
+            nonlinear = [reach, 0.0 * reach] if side == 1 else [0.0 * reach, reach]
+            norm2_y = np.einsum("ij,jk,ik->i", y, G, y)
+            for closure in closures:
+                t, offset = self._close(closure, [y @ a for a in g.a], nonlinear, norm2_y)
+                blocks.append(("edge", (side, y, t, kept + len(hull.normals))))
+                offsets.append(offset)
+
+        # u = ±u0 (y = 0): a facet of the Minkowski sum when both pads push along it.
+        signs = np.array([1.0, -1.0])
+        values = np.outer(signs, g.g)  # H_i(±u0) = ±c_i·u0
+        values = values.max(axis=1) if norm == "L1" else np.maximum(0.0, values).sum(axis=1)
+        blocks.append(("edge", (0, np.zeros((2, 6)), signs, np.full(2, -1))))
+        offsets.append(values)
+
         self.offsets = np.concatenate(offsets)
         self._blocks = blocks
         self._starts = np.cumsum([0] + [len(o) for o in offsets])
+
+    def _close(self, closure, linear, nonlinear, norm2_y):
+        """``t`` and the offset for ``y`` given ``a_k·y`` and ``max_v v·y_k`` (k = 1, 2).
+
+        ``"equal"``: ``H_1 = H_2`` (L1). ``"zero_k"``: ``H_k = 0`` (Linf), the offset is then
+        ``max(0, H_other) / ||u||``.
+        """
+        g = self.geometry
+        if closure == "equal":
+            t = -(linear[0] - linear[1] + nonlinear[0] - nonlinear[1]) / (g.g[0] - g.g[1])
+            h = linear[0] + t * g.g[0] + nonlinear[0]
+        else:
+            k = 0 if closure == "zero_1" else 1
+            other = 1 - k
+            t = -(linear[k] + nonlinear[k]) / g.g[k]
+            h = np.maximum(0.0, linear[other] + t * g.g[other] + nonlinear[other])
+        norm2 = norm2_y + t * t
+        with np.errstate(divide="ignore", invalid="ignore"):
+            offset = np.where(norm2 > (1e-24 * g.size) ** 2, h / np.sqrt(norm2), np.inf)
+        return t, offset
 
     def faces(self, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Which face of each ``conv(V_i)`` the candidates ``indices`` come from.
@@ -211,7 +246,7 @@ class FaceNormals:
                 i, j = payload[0], payload[1]
                 row, col = np.divmod(local, len(j))
                 ids[0, mine], ids[1, mine] = i[row], j[col]
-            else:
+            elif payload[0] > 0:
                 side, edge_ids = payload[0], payload[3]
                 ids[side - 1, mine] = edge_ids[local]
         return ids[0], ids[1]
@@ -266,16 +301,21 @@ class TwoFingerBounds:
 
 
 def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
-                      direction: np.ndarray, tol: float, max_iterations: int) -> TwoFingerBounds:
-    """Refine ``conv(P_1, P_2)`` until its inradius is within ``tol`` of ``upper``.
+                      direction: np.ndarray, tol: float, max_iterations: int,
+                      norm: str = "L1") -> TwoFingerBounds:
+    """Refine the inner polytope until its inradius is within ``tol`` of ``upper``.
 
     ``support(U)`` is the exact support function of ``W`` (upper-bound candidates come from
     the normals of the weakest facets). Returns the certified ``lower`` (rounding allowance
-    subtracted), the best ``upper`` and its ``direction``.
+    subtracted), the best ``upper`` and its ``direction``. For ``norm="Linf"`` the facet
+    list is complete only when the origin is interior, which holds iff the L1 polytope
+    ``conv(P_1, P_2)`` of the same points has a positive inradius; that is checked until
+    it holds (it then holds for every later, larger polytope).
     """
     points_1 = points_2 = fibonacci_sphere(_INITIAL_POINTS)
     hull_1 = hull_2 = None  # rebuilt only after new points
     lower, converged, reliable, vertices, rounds = 0.0, False, True, 0, 0
+    interior = norm == "L1"
     while rounds < max_iterations:
         rounds += 1
         try:
@@ -287,7 +327,7 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
             reliable = False
             break
         vertices = hull_1.vertex_count + hull_2.vertex_count
-        found = geometry.candidates(hull_1, hull_2)
+        found = geometry.candidates(hull_1, hull_2, norm)
         pool = min(_WEAK_POOL, len(found.offsets))
         weakest = np.argpartition(found.offsets, pool - 1)[:pool]
         weakest = weakest[np.argsort(found.offsets[weakest])]
@@ -295,11 +335,18 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
         U = geometry.direction(y, t)
         # The closed-form offsets must agree with the vertices' support: a cheap guard
         # against any slip in the enumeration's algebra (it never fires in the tests).
-        check = geometry.polytope_support(U[:1], points_1, points_2)[0]
+        check = geometry.polytope_support(U[:1], points_1, points_2, norm)[0]
         if not abs(check - found.offsets[weakest[0]]) <= 1e-9 * geometry.size:
             reliable = False
             break
-        lower = max(lower, float(found.offsets[weakest[0]]) - geometry.rounding)
+        refine = [(found, weakest)]
+        if not interior:
+            l1 = geometry.candidates(hull_1, hull_2, "L1")
+            interior = bool(l1.offsets.min() > geometry.rounding)
+            if not interior:
+                refine.append((l1, np.argsort(l1.offsets)[:_WEAK_POOL]))
+        if interior:
+            lower = max(lower, float(found.offsets[weakest[0]]) - geometry.rounding)
         values = support(U)
         best = int(np.argmin(values))
         if values[best] < upper:
@@ -307,16 +354,14 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
         if lower > 0 and upper <= lower * (1.0 + tol):
             converged = True
             break
-        # Refine each polytope at its own weakest faces: many weak facet pairs can share one
-        # face of one hull (a nearly flat ellipsoid), and that hull must not starve.
-        weak = weakest[found.offsets[weakest] < upper / (1.0 + tol)]
-        chosen = []
-        for ids in found.faces(weak):
-            _, first = np.unique(ids, return_index=True)
-            chosen.append(np.sort(first[ids[first] >= 0])[:_POINTS_PER_ROUND])
-        y_chosen = found.select(weak[np.concatenate(chosen)])[0]
-        part_1, part_2 = y_chosen[:len(chosen[0]), :3], y_chosen[len(chosen[0]):, 3:]
-        new_1, new_2 = _fresh(part_1, hull_1), _fresh(part_2, hull_2)
+        new_1, new_2 = [], []
+        for candidates, order in refine:
+            weak = order[candidates.offsets[order] < upper / (1.0 + tol)]
+            first, second = _refinement_points(candidates, weak, hull_1, hull_2)
+            new_1.append(first)
+            new_2.append(second)
+        new_1 = _fresh(np.concatenate(new_1), hull_1)
+        new_2 = _fresh(np.concatenate(new_2), hull_2)
         if len(new_1) + len(new_2) == 0:
             break
         if len(new_1):
@@ -326,6 +371,20 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
             points_2 = np.concatenate([points_2, new_2])
             hull_2 = None
     return TwoFingerBounds(lower, upper, direction, converged, reliable, vertices, rounds)
+
+
+def _refinement_points(found: FaceNormals, weak: np.ndarray, hull_1, hull_2):
+    """Support-point directions (unnormalized ``y_i``) at each hull's distinct weak faces.
+
+    Each polytope is refined at its own weakest faces: many weak facet pairs can share one
+    face of one hull (a nearly flat ellipsoid), and the other hull must not starve.
+    """
+    chosen = []
+    for ids in found.faces(weak):
+        _, first = np.unique(ids, return_index=True)
+        chosen.append(np.sort(first[ids[first] >= 0])[:_POINTS_PER_ROUND])
+    y_chosen = found.select(weak[np.concatenate(chosen)])[0]
+    return y_chosen[:len(chosen[0]), :3], y_chosen[len(chosen[0]):, 3:]
 
 
 def _fresh(directions: np.ndarray, hull: SphereHull) -> np.ndarray:
