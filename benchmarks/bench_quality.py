@@ -64,13 +64,32 @@ def main():
                 note += f", {seconds / timings['facet_pairs']:.1f}x facet_pairs"
             rows.append((f"wrench_ball tol={tol:g} {method}", seconds,
                          np.mean([r.value for r in results]), note))
+    # Linf: qhull on the Minkowski sum is seconds per grasp, so it runs on the first 3 only.
+    linf = {}
+    for method, items in (("facet_pairs", sample), ("qhull", sample[:3])):
+        seconds, results = per_call(
+            lambda g, m=method: wrench_ball(g, [0, 0, 0], SCALE, norm="Linf", tol=1e-2,
+                                            method=m), items)
+        linf[method] = (seconds, results)
+    head = linf["facet_pairs"][1][:3]
+    for method, (seconds, results) in linf.items():
+        gaps = [r.upper / r.lower - 1 for r in results]
+        note = (f"max gap {max(gaps):.1e}, status {sorted({r.status for r in results})}, "
+                f"{len(results)} grasps, mean eps of the first 3 "
+                f"{np.mean([r.value for r in results[:3]]):.5f}")
+        if method == "qhull":
+            gap = max(abs(a.value - b.value) / b.value for a, b in zip(head, results, strict=True))
+            note += (f", {seconds / linf['facet_pairs'][0]:.0f}x facet_pairs, "
+                     f"max value gap {gap:.0e}")
+        rows.append((f"wrench_ball Linf tol=0.01 {method}", seconds,
+                     np.mean([r.value for r in results]), note))
     for edges in (8, 20):
         seconds, results = per_call(lambda g, e=edges: ferrari_canny(g, [0, 0, 0], SCALE,
                                                                         edges=e), sample)
         rows.append((f"ferrari_canny edges={edges}", seconds,
                      np.mean([r.value for r in results]),
                      f"mean facets {np.mean([r.facets for r in results]):.0f}"))
-    print(f"epsilon (L1, torque_scale {SCALE} m), {len(sample)} two-finger grasps")
+    print(f"epsilon (L1 unless marked, torque_scale {SCALE} m), {len(sample)} two-finger grasps")
     print(f"  {'method':36s} {'ms/grasp':>9s} {'mean eps':>9s}")
     for name, seconds, mean, note in rows:
         print(f"  {name:36s} {seconds * 1e3:9.2f} {mean:9.5f}   {note}")

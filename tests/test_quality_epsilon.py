@@ -138,3 +138,21 @@ def test_bad_arguments_name_themselves():
         wrench_ball([], [0, 0, 0], SCALE)
     with pytest.raises(ValueError, match="edges"):
         ferrari_canny(contacts, [0, 0, 0], SCALE, edges=2)
+
+
+def test_results_do_not_depend_on_earlier_calls():
+    """Cached Clarabel solvers must not carry state (equilibration) from earlier problems."""
+    from softgrasp.quality import effort, epsilon
+
+    def fresh_caches():
+        for cached in (effort._structure, epsilon._closure_program, epsilon._descent_program):
+            cached.cache_clear()
+
+    first, other = tilted_pair(5), squeeze(0.9, 0.02, half_width=0.01)
+    fresh_caches()
+    alone = wrench_ball(first, [0, 0, 0], SCALE, method="qhull")
+    fresh_caches()
+    wrench_ball(other, [0, 0, 0], SCALE, method="qhull", max_iterations=1)
+    after = wrench_ball(first, [0, 0, 0], SCALE, method="qhull")
+    assert (after.value, after.lower, after.conic_solves) == (
+        alone.value, alone.lower, alone.conic_solves)

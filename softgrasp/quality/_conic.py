@@ -27,12 +27,21 @@ def validate_backend(backend) -> str:
 
 
 def clarabel_settings(tolerance: float = 1e-9) -> clarabel.DefaultSettings:
+    """Settings for the reusable solvers.
+
+    Equilibration is off: Clarabel computes its Ruiz scaling when a solver is created and
+    keeps it through data updates, so with it on, a cached solver's answer depended on which
+    problem had created it (a qhull-certified epsilon changed status after other grasps had
+    been evaluated first). The programs here are small and built from unit vectors, so
+    they are well scaled without it; the same input now gives the same output bit for bit.
+    """
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = tolerance
     settings.tol_gap_rel = tolerance
     settings.tol_feas = tolerance
     settings.presolve_enable = False
+    settings.equilibrate_enable = False
     return settings
 
 

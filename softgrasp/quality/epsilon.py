@@ -22,9 +22,10 @@ Bounds (derivations in ``docs/quality.md``):
   ``upper / (1 + tol)`` are added (each such normal is also an upper-bound candidate), until
   ``upper / lower - 1 <= tol``. Two ways to get the facets:
 
-  * ``method="facet_pairs"`` (L1, two soft contacts; the default there): ``P`` is
-    ``conv(P_1, P_2)`` with ``P_i`` inscribed in ``E_i``, and its facets are enumerated in
-    closed form from the facets and edges of two 3-D hulls (``two_finger``), no 6-D hull;
+  * ``method="facet_pairs"`` (two soft contacts, either norm; the default there): ``P`` is
+    ``conv(P_1, P_2)`` (L1) or ``conv(0, P_1) + conv(0, P_2)`` (Linf) with ``P_i``
+    inscribed in ``E_i``, and its facets are enumerated in closed form from the facets and
+    edges of two 3-D hulls (``two_finger``), no 6-D hull;
   * ``method="qhull"`` (any grasp): qhull on the 6-D support points, the smallest facet
     offset it reports.
 """
@@ -350,8 +351,8 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
         bounds are still valid, only wider than asked).
     method : {"auto", "facet_pairs", "qhull"}
         How the lower bound is certified. ``"facet_pairs"``: the inscribed polytope of two
-        soft contacts, its facets enumerated in closed form from two 3-D hulls (L1 and
-        exactly two soft contacts with ``en > 0`` only; see ``two_finger``). ``"qhull"``:
+        soft contacts, its facets enumerated in closed form from two 3-D hulls (exactly
+        two soft contacts with ``mu, en > 0``, either norm; see ``two_finger``). ``"qhull"``:
         the 6-D qhull refinement that works for any grasp. ``"auto"`` takes
         ``"facet_pairs"`` where it applies, else ``"qhull"``; a two-contact geometry too
         degenerate for the closed form (rank of the wrench maps) also falls back to

@@ -1,4 +1,4 @@
-"""Certified lower bound of the L1 epsilon of a two-contact soft grasp, without 6-D hulls.
+"""Certified lower bound of the epsilon of a two-contact soft grasp, without 6-D hulls.
 
 For two soft contacts the L1 grasp wrench space is ``W = conv(0, E_1, E_2)`` with the flat
 3-D ellipsoids ``E_i = {c_i + B_i v : ||v|| <= 1}``. An inscribed polytope is
@@ -27,6 +27,11 @@ direction (never an overestimate), so the smallest candidate offset is the inrad
 ``Q``. Weak facets are refined by adding their normals ``n_i`` (the support points of
 ``E_i`` in the facet's direction) to ``V_i``: Kelley's cutting planes, only near the
 weakest directions.
+
+``norm="Linf"`` uses the same face pairs for ``Q = conv(0, P_1) + conv(0, P_2)``, whose
+support is ``max(0, H_1) + max(0, H_2)``: a facet normal has one term exactly zero and the
+other positive (``t`` from ``H_k = 0``), or is ``±u0``; that list is complete once the origin
+is interior, which is checked through the L1 polytope of the same points.
 """
 
 from __future__ import annotations
