@@ -13,11 +13,8 @@ area centroid (see :mod:`softgrasp.moments` for why).
 
 from __future__ import annotations
 
-import heapq
-
 import numpy as np
-from numba import njit, types
-from numba.typed import Dict, List
+from numba import njit
 
 N_MONOMIALS = 10
 PLANE = 0
@@ -639,71 +636,233 @@ def _tie_key(i, j, border, area, perimeter, shape_weight):
 # entries (those whose clusters merge elsewhere first) are never evaluated at all.
 NOT_EVALUATED = -1.0
 
+# The queue is a binary heap over five parallel arrays (a numba typed list of tuples costs
+# ~0.5 µs per element access, which made the heap the bottleneck); stale entries are
+# dropped lazily, and when the arrays fill up, compacted away.
+RUN_FINISHED = 0
+RUN_PAUSED = 1
+RUN_QUEUE_FULL = 2
+
 
 @njit(cache=True)
-def init_state(n_faces, edge_a, edge_b, edge_len, area, perimeter, floor, shape_weight):
-    """Adjacency (node -> {neighbour: shared border length}) and the initial queue."""
-    adjacency = List()
-    for _ in range(2 * n_faces):
-        adjacency.append(Dict.empty(key_type=types.int64, value_type=types.float64))
-    heap = List()
-    heap.append((0.0, 0.0, 0.0, np.int64(0), np.int64(0)))
-    heap.pop()
+def _before(hk, ht, hi, hj, a, b):
+    if hk[a] != hk[b]:
+        return hk[a] < hk[b]
+    if ht[a] != ht[b]:
+        return ht[a] < ht[b]
+    if hi[a] != hi[b]:
+        return hi[a] < hi[b]
+    return hj[a] < hj[b]
+
+
+@njit(cache=True)
+def _swap(hk, ht, hl, hi, hj, a, b):
+    hk[a], hk[b] = hk[b], hk[a]
+    ht[a], ht[b] = ht[b], ht[a]
+    hl[a], hl[b] = hl[b], hl[a]
+    hi[a], hi[b] = hi[b], hi[a]
+    hj[a], hj[b] = hj[b], hj[a]
+
+
+@njit(cache=True)
+def _sift_down(hk, ht, hl, hi, hj, pos, size):
+    while True:
+        left = 2 * pos + 1
+        if left >= size:
+            return
+        child = left
+        right = left + 1
+        if right < size and _before(hk, ht, hi, hj, right, left):
+            child = right
+        if _before(hk, ht, hi, hj, child, pos):
+            _swap(hk, ht, hl, hi, hj, child, pos)
+            pos = child
+        else:
+            return
+
+
+@njit(cache=True)
+def _sift_up(hk, ht, hl, hi, hj, pos):
+    while pos > 0:
+        parent = (pos - 1) // 2
+        if _before(hk, ht, hi, hj, pos, parent):
+            _swap(hk, ht, hl, hi, hj, pos, parent)
+            pos = parent
+        else:
+            return
+
+
+@njit(cache=True)
+def _heapify(hk, ht, hl, hi, hj, size):
+    for pos in range(size // 2 - 1, -1, -1):
+        _sift_down(hk, ht, hl, hi, hj, pos, size)
+
+
+@njit(cache=True)
+def _compact(hk, ht, hl, hi, hj, size, alive):
+    """Drop entries whose clusters no longer exist; returns the new size."""
+    out = 0
+    for e in range(size):
+        if alive[hi[e]] and alive[hj[e]]:
+            hk[out], ht[out], hl[out], hi[out], hj[out] = hk[e], ht[e], hl[e], hi[e], hj[e]
+            out += 1
+    _heapify(hk, ht, hl, hi, hj, out)
+    return out
+
+
+# Adjacency lives in a pool of (neighbour, shared border length) entries: node v owns
+# pool[start[v] : start[v] + count[v]], written when v is created. Entries naming nodes
+# merged since are resolved through ``parent`` (union-find) when read, and duplicates
+# that then name the same root are summed -- border lengths are additive -- so no list
+# ever has to be edited in place, and no hashing is needed.
+RUN_POOL_FULL = 3
+
+
+@njit(cache=True)
+def _find(parent, x):
+    root = x
+    while parent[root] != root:
+        root = parent[root]
+    while parent[x] != root:  # path compression
+        nxt = parent[x]
+        parent[x] = root
+        x = nxt
+    return root
+
+
+@njit(cache=True)
+def init_state(n_faces, edge_a, edge_b, edge_len, area, perimeter, floor, shape_weight,
+               hk, ht, hl, hi, hj, pool_n, pool_b, start, count):
+    """The faces' adjacency lists and the initial queue; returns (pool size, queue size)."""
+    degree = np.zeros(n_faces, dtype=np.int64)
+    for e in range(len(edge_a)):
+        if edge_a[e] != edge_b[e]:
+            degree[edge_a[e]] += 1
+            degree[edge_b[e]] += 1
+    pos = 0
+    for v in range(n_faces):
+        start[v] = pos
+        count[v] = 0
+        pos += degree[v]
     for e in range(len(edge_a)):
         i, j = edge_a[e], edge_b[e]
         if i == j:
             continue
-        if j in adjacency[i]:
-            adjacency[i][j] += edge_len[e]
-            adjacency[j][i] += edge_len[e]
-        else:
-            adjacency[i][j] = edge_len[e]
-            adjacency[j][i] = edge_len[e]
-    for i in range(n_faces):
-        for j, border in adjacency[i].items():
-            if j > i:
-                tie = _tie_key(i, j, border, area, perimeter, shape_weight)
-                heap.append((floor, tie, NOT_EVALUATED, np.int64(i), np.int64(j)))
-    heapq.heapify(heap)
-    return adjacency, heap
+        pool_n[start[i] + count[i]] = j
+        pool_b[start[i] + count[i]] = edge_len[e]
+        count[i] += 1
+        pool_n[start[j] + count[j]] = i
+        pool_b[start[j] + count[j]] = edge_len[e]
+        count[j] += 1
+    size = 0
+    for e in range(len(edge_a)):
+        i, j = edge_a[e], edge_b[e]
+        if i == j:
+            continue
+        hk[size] = floor
+        ht[size] = _tie_key(i, j, edge_len[e], area, perimeter, shape_weight)
+        hl[size] = NOT_EVALUATED
+        hi[size] = min(i, j)
+        hj[size] = max(i, j)
+        size += 1
+    _heapify(hk, ht, hl, hi, hj, size)
+    return pos, size
 
 
 @njit(cache=True)
-def run(heap, adjacency, n_faces, area, centroid, M, V, perimeter, alive,
+def run(hk, ht, hl, hi, hj, pool_n, pool_b, start, count, parent, stamp, slot,
+        n_faces, area, centroid, M, V, perimeter, alive,
         merge_left, merge_right, merge_error, counters,
         max_error, floor, shape_weight, rank_tol, max_steps):
-    """Perform up to ``max_steps`` merges; returns True when clustering has finished.
+    """Perform up to ``max_steps`` merges.
 
-    ``counters[0]`` is the number of merges done so far, ``counters[1]`` the number of
-    merge errors evaluated. Clustering finishes when the queue is empty or the cheapest
-    merge has an error above ``max_error``.
+    ``counters`` holds [merges done, merge errors evaluated, queue size, pool size].
+    Returns RUN_FINISHED when the queue is empty or the cheapest merge's error exceeds
+    ``max_error``, RUN_PAUSED after ``max_steps`` merges, and RUN_QUEUE_FULL or
+    RUN_POOL_FULL when those arrays must grow (nothing is lost; call again with larger
+    arrays).
     """
+    capacity = len(hk)
+    size = counters[2]
+    pool_size = counters[3]
     steps = 0
-    while len(heap) > 0:
+    while size > 0:
         if steps >= max_steps:
-            return False
-        key, tie, lam, i, j = heapq.heappop(heap)
+            counters[2] = size
+            counters[3] = pool_size
+            return RUN_PAUSED
+        i = hi[0]
+        j = hj[0]
         if not (alive[i] and alive[j]):
+            size -= 1
+            _swap(hk, ht, hl, hi, hj, 0, size)
+            _sift_down(hk, ht, hl, hi, hj, 0, size)
             continue
+        lam = hl[0]
         if lam == NOT_EVALUATED:
             lam = _merge_error(i, j, area, centroid, M, V, rank_tol)
             counters[1] += 1
             if lam > floor:
-                heapq.heappush(heap, (lam, tie, lam, i, j))
+                hk[0] = lam
+                hl[0] = lam
+                _sift_down(hk, ht, hl, hi, hj, 0, size)
                 continue
+            hl[0] = lam
         if lam > max_error:
-            heapq.heappush(heap, (key, tie, lam, i, j))
-            return True
+            counters[2] = size
+            counters[3] = pool_size
+            return RUN_FINISHED
+        # Room for the new cluster's entries before anything changes.
+        room = count[i] + count[j]
+        if size + room > capacity:
+            size = _compact(hk, ht, hl, hi, hj, size, alive)
+            counters[2] = size
+            if size + room > capacity:
+                counters[3] = pool_size
+                return RUN_QUEUE_FULL
+            continue
+        if pool_size + room > len(pool_n):
+            counters[2] = size
+            counters[3] = pool_size
+            return RUN_POOL_FULL
+        size -= 1
+        _swap(hk, ht, hl, hi, hj, 0, size)
+        _sift_down(hk, ht, hl, hi, hj, 0, size)
+
         k = counters[0]
         new = n_faces + k
+        parent[i] = new
+        parent[j] = new
+        parent[new] = new
+        # The new cluster's neighbours: both children's lists, resolved and summed.
+        base = pool_size
+        n_new = 0
+        border_ij = 0.0
+        for old in (i, j):
+            for e in range(start[old], start[old] + count[old]):
+                n = _find(parent, pool_n[e])
+                if n == new:
+                    border_ij += pool_b[e]
+                elif stamp[n] == new:
+                    pool_b[base + slot[n]] += pool_b[e]
+                else:
+                    stamp[n] = new
+                    slot[n] = n_new
+                    pool_n[base + n_new] = n
+                    pool_b[base + n_new] = pool_b[e]
+                    n_new += 1
+        start[new] = base
+        count[new] = n_new
+        pool_size += n_new
+
         a, c, Mm, Vm = merge_moments(area[i], centroid[i], M[i], V[i],
                                      area[j], centroid[j], M[j], V[j])
         area[new] = a
         centroid[new] = c
         M[new] = Mm
         V[new] = Vm
-        border_ij = adjacency[i][j]
-        perimeter[new] = perimeter[i] + perimeter[j] - 2.0 * border_ij
+        # Each child listed the shared border once: it was counted twice above.
+        perimeter[new] = perimeter[i] + perimeter[j] - border_ij
         alive[i] = False
         alive[j] = False
         alive[new] = True
@@ -712,23 +871,15 @@ def run(heap, adjacency, n_faces, area, centroid, M, V, perimeter, alive,
         merge_error[k] = lam
         counters[0] = k + 1
         steps += 1
-        nbrs = adjacency[new]
-        for old in (i, j):
-            for n, border in adjacency[old].items():
-                if n == i or n == j:
-                    continue
-                if n in nbrs:
-                    nbrs[n] += border
-                else:
-                    nbrs[n] = border
-            adjacency[old].clear()
-        for n, border in nbrs.items():
-            d = adjacency[n]
-            if i in d:
-                d.pop(i)
-            if j in d:
-                d.pop(j)
-            d[new] = border
-            tie2 = _tie_key(new, n, border, area, perimeter, shape_weight)
-            heapq.heappush(heap, (floor, tie2, NOT_EVALUATED, np.int64(new), np.int64(n)))
-    return True
+        for e in range(base, base + n_new):
+            n = pool_n[e]
+            hk[size] = floor
+            ht[size] = _tie_key(new, n, pool_b[e], area, perimeter, shape_weight)
+            hl[size] = NOT_EVALUATED
+            hi[size] = new
+            hj[size] = n
+            _sift_up(hk, ht, hl, hi, hj, size)
+            size += 1
+    counters[2] = size
+    counters[3] = pool_size
+    return RUN_FINISHED

@@ -103,11 +103,12 @@ def triangle_moments(triangles: np.ndarray, chunk: int = 20000):
         sl = slice(start, min(start + chunk, n))
         local = triangles[sl] - centroid[sl, None, :]
         q = np.einsum("qk,fkd->fqd", QUADRATURE_BARYCENTRIC, local)  # (f, 6, 3)
-        w = QUADRATURE_WEIGHTS[None, :] * area[sl, None]  # (f, 6)
-        p = monomials(q)
-        g = monomial_gradients(q)  # (f, 6, 3, 10)
-        M[sl] = np.einsum("fq,fqi,fqj->fij", w, p, p)
-        V[sl] = np.einsum("fq,fqki,fqkj->fij", w, g, g)
+        root_w = np.sqrt(QUADRATURE_WEIGHTS[None, :] * area[sl, None])  # (f, 6)
+        # Weighted Gram matrices as batched matmuls (far faster than 3-operand einsum).
+        p = monomials(q) * root_w[:, :, None]  # (f, 6, 10)
+        M[sl] = np.matmul(p.transpose(0, 2, 1), p)
+        g = (monomial_gradients(q) * root_w[:, :, None, None]).reshape(len(q), -1, 10)
+        V[sl] = np.matmul(g.transpose(0, 2, 1), g)
     return area, centroid, M, V
 
 

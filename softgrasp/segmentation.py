@@ -302,27 +302,41 @@ def build_merge_tree(
     # Normalised units: the half-diagonal is 1.
     floor = max(ERROR_FLOOR, params.tie_tolerance**2)
     args = (floor, params.shape_weight, params.rank_tol)
-    adjacency, heap = _kernels.init_state(
+    capacity = 2 * len(fa) + 64
+    heap = _empty_queue(capacity)
+    pool = (np.empty(6 * len(fa) + 64, dtype=np.int64), np.empty(6 * len(fa) + 64))
+    start = np.zeros(2 * n, dtype=np.int64)
+    count = np.zeros(2 * n, dtype=np.int64)
+    parent = np.arange(2 * n, dtype=np.int64)
+    stamp = np.full(2 * n, -1, dtype=np.int64)
+    slot = np.zeros(2 * n, dtype=np.int64)
+    pool_size, size = _kernels.init_state(
         n, fa.astype(np.int64), fb.astype(np.int64), elen, node_area, perimeter,
-        floor, params.shape_weight,
+        floor, params.shape_weight, *heap, *pool, start, count,
     )
     left = np.zeros(max(n - 1, 0), dtype=np.int64)
     right = np.zeros_like(left)
     error = np.zeros(len(left))
-    counters = np.zeros(2, dtype=np.int64)
+    counters = np.array([0, 0, size, pool_size], dtype=np.int64)
     bar = None
     if progress:
         from tqdm import tqdm
 
         bar = tqdm(total=len(left), desc="clustering faces", unit="merge", leave=False)
-    done = False
-    while not done:
-        done = _kernels.run(
-            heap, adjacency, n, node_area, node_centroid, node_M, node_V, perimeter, alive,
+    while True:
+        status = _kernels.run(
+            *heap, *pool, start, count, parent, stamp, slot,
+            n, node_area, node_centroid, node_M, node_V, perimeter, alive,
             left, right, error, counters, t_norm, *args, 5000,
         )
         if bar is not None:
             bar.update(int(counters[0]) - bar.n)
+        if status == _kernels.RUN_FINISHED:
+            break
+        if status == _kernels.RUN_QUEUE_FULL:
+            heap = _grow(heap, int(counters[2]))
+        elif status == _kernels.RUN_POOL_FULL:
+            pool = _grow(pool, int(counters[3]))
     if bar is not None:
         bar.close()
     k = int(counters[0])
@@ -340,6 +354,19 @@ def build_merge_tree(
         node_M=node_M[:used],
         node_V=node_V[:used],
     )
+
+
+def _empty_queue(capacity: int):
+    return (np.empty(capacity), np.empty(capacity), np.empty(capacity),
+            np.empty(capacity, dtype=np.int64), np.empty(capacity, dtype=np.int64))
+
+
+def _grow(arrays, used: int):
+    """Twice the capacity, keeping the first ``used`` entries of each array."""
+    grown = tuple(np.empty(2 * len(a), dtype=a.dtype) for a in arrays)
+    for old, new in zip(arrays, grown, strict=True):
+        new[:used] = old[:used]
+    return grown
 
 
 def decompose(
