@@ -269,24 +269,77 @@ def dual_edges(mesh: trimesh.Trimesh):
     return np.concatenate(fa), np.concatenate(fb), np.concatenate(elen)
 
 
+@dataclass(frozen=True)
+class SurfaceGraph:
+    """What the clustering needs of a surface: elements with exact moments, and adjacency.
+
+    Elements are a mesh's faces, or a point cloud's area-weighted points; everything is in
+    a normalised frame ``x_norm = (x − origin) / scale`` (metres for origin and scale).
+
+    Attributes
+    ----------
+    area : (n,) array
+        Element areas (normalised units²).
+    centroid : (n, 3) array
+    M, V : (n, 10, 10) arrays
+        Each element's moments about its own centroid (see :mod:`softgrasp.moments`).
+    perimeter : (n,) array
+        Element boundary lengths, for the compactness tie-break.
+    edge_a, edge_b : (E,) int arrays
+        Adjacent element pairs.
+    edge_length : (E,) array
+        Length of the boundary each pair shares (normalised units).
+    origin : (3,) array
+    scale : float
+    """
+
+    area: np.ndarray
+    centroid: np.ndarray
+    M: np.ndarray
+    V: np.ndarray
+    perimeter: np.ndarray
+    edge_a: np.ndarray
+    edge_b: np.ndarray
+    edge_length: np.ndarray
+    origin: np.ndarray
+    scale: float
+
+    def __len__(self) -> int:
+        return len(self.area)
+
+
+def normalising_frame(points: np.ndarray):
+    """Bounding-box centre and half-diagonal (the frame every kernel works in)."""
+    origin = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    scale = 0.5 * float(np.linalg.norm(np.ptp(points, axis=0)))
+    if not scale > 0:
+        raise ValueError(f"mesh: all vertices coincide (size {scale!r})")
+    return origin, scale
+
+
+def mesh_graph(mesh: trimesh.Trimesh) -> SurfaceGraph:
+    """The faces of a mesh (metres) as a :class:`SurfaceGraph`."""
+    origin, scale = normalising_frame(mesh.vertices)
+    tri = (mesh.vertices[mesh.faces] - origin) / scale
+    area, centroid, M, V = triangle_moments(tri)
+    fa, fb, elen = dual_edges(mesh)
+    perimeter = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).sum(axis=1)
+    return SurfaceGraph(area, centroid, M, V, perimeter, fa.astype(np.int64),
+                        fb.astype(np.int64), elen / scale, origin, scale)
+
+
 def build_merge_tree(
-    mesh: trimesh.Trimesh,
+    graph: SurfaceGraph,
     threshold: float,
     params: DecompositionParams,
     progress: bool = False,
 ) -> MergeTree:
-    """Run the greedy clustering on a mesh in metres up to ``threshold`` (m²)."""
-    vertices = mesh.vertices
-    origin = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
-    scale = 0.5 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
-    if not scale > 0:
-        raise ValueError(f"mesh: all vertices coincide (size {scale!r})")
-    tri = (vertices[mesh.faces] - origin) / scale
-    n = len(tri)
-    area, centroid, M, V = triangle_moments(tri)
-    fa, fb, elen = dual_edges(mesh)
-    elen = elen / scale
-    face_perimeter = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).sum(axis=1)
+    """Run the greedy clustering over a surface graph up to ``threshold`` (m²)."""
+    origin, scale = graph.origin, graph.scale
+    n = len(graph)
+    area, centroid, M, V = graph.area, graph.centroid, graph.M, graph.V
+    fa, fb, elen = graph.edge_a, graph.edge_b, graph.edge_length
+    face_perimeter = graph.perimeter
 
     n_nodes = 2 * n
     node_area = np.zeros(n_nodes)
@@ -404,7 +457,7 @@ def decompose(
         t = (DEFAULT_RELATIVE_THRESHOLD * half_diagonal) ** 2
     else:
         t = params.threshold * loaded.scale**2
-    tree = build_merge_tree(mesh, t, params, progress=progress)
+    tree = build_merge_tree(mesh_graph(mesh), t, params, progress=progress)
     return _segments_from_tree(loaded, tree, t, params)
 
 
