@@ -5,17 +5,20 @@ postures; before the planner. Units are SI (m, N, N·m).
 
 - :class:`Contact`: position, pushing normal (into the object), ``mu``, ``en``, model.
 - :func:`min_effort`: least normal force resisting an external wrench (one SOCP).
-- :func:`wrench_ball`: Ferrari–Canny epsilon on the exact cones with certified bounds.
+- :func:`wrench_ball`: Ferrari–Canny epsilon on the exact cones with certified bounds
+  (two soft contacts: closed-form facets of an inscribed polytope, ``method="facet_pairs"``;
+  any grasp: 6-D qhull refinement, ``method="qhull"``).
 - :func:`ferrari_canny`: the classical polyhedral epsilon (linearized cones, qhull).
 """
 
 from softgrasp.quality.contact import CONTACT_MODELS, Contact, unit_wrench_sets, wrench_maps
 from softgrasp.quality.effort import OBJECTIVES, EffortResult, min_effort
-from softgrasp.quality.epsilon import NORMS, EpsilonResult, wrench_ball
+from softgrasp.quality.epsilon import METHODS, NORMS, EpsilonResult, wrench_ball
 from softgrasp.quality.polyhedral import PolyhedralResult, ferrari_canny
 
 __all__ = [
     "CONTACT_MODELS",
+    "METHODS",
     "NORMS",
     "OBJECTIVES",
     "Contact",
