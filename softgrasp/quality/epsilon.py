@@ -85,7 +85,8 @@ class EpsilonResult:
     direction : ndarray, shape (6,)
         A unit wrench direction ``u`` with ``h(u) = upper`` (the weakest direction).
     hull_vertices : int
-        Vertices of the final inner polytope whose inradius is ``lower``.
+        Vertices of the final inner polytope whose inradius is ``lower`` (for
+        ``"facet_pairs"``: of its two 3-D hulls, one per contact).
     conic_solves : int
         Second-order cone programs solved (closure test and descent steps).
     method : str
