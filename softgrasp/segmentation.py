@@ -2,19 +2,18 @@
 
 Greedy face clustering after Garland et al. (2001): every face starts as a cluster; the
 merge of two adjacent clusters whose union fits a quadric best (smallest Taubin error,
-paper Sec. IV-B) is done first, its costs to the neighbours are recomputed, and merging
-stops when the cheapest merge's fit error exceeds the threshold. The sequence of merges
-is a binary tree; because the greedy order does not depend on the threshold, the
-segmentation at any smaller threshold is a prefix of it, read off without recomputing
+paper Sec. IV-B) is done first, its costs to the neighbours are renewed, and merging
+stops when the cheapest merge's error exceeds the threshold. The sequence of merges is a
+binary tree; because the greedy order does not depend on the threshold, the segmentation
+at any smaller threshold is a prefix of it, read off without recomputing
 (:meth:`Segmentation.at`).
 
-Ties. On an exact quadric, or on a plane, every small merge fits (almost) perfectly, and
-the order among those ties decides the shape of the regions; ordered by rounding noise
-they grow ragged. Two measures keep them compact: fit errors below a floor (a relative
-distance of 1e-6 of the object's size) count as equal, and the queue key multiplies the
-fit error by ``1 + shape_weight·(γ − 1)`` with γ = perimeter²/(4π·area) of the merged
-cluster (Garland's shape term; γ = 1 for a disc). The stopping test uses the pure fit
-error, so the threshold keeps its meaning: a mean squared distance.
+A merge's error is the larger of the union's fit error and the smaller part's mean
+squared distance to the union's quadric, so a large region cannot dilute a strip of a
+neighbouring surface into its mean. Errors below a floor (``tie_tolerance``, relative to
+the object's size) tie; among ties the smallest, most compact union goes first, which
+keeps regions from growing ragged and the hierarchy balanced. ``docs/decomposition.md``
+gives the reasons and the tests behind each choice.
 """
 
 from __future__ import annotations

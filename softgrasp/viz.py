@@ -10,25 +10,23 @@ import trimesh
 
 from .segmentation import Segmentation
 
-# Types that matter to the planner get fixed, recognisable hues; the rest cycle.
-_TYPE_ORDER = ("ellipsoid", "elliptic_cylinder", "plane")
-
 
 def segment_colors(result: Segmentation, seed: int = 0) -> np.ndarray:
-    """An RGBA colour (0..1) per segment: distinct hues, fixed for a given seed."""
+    """An RGBA colour (0..1) per segment: distinct hues, fixed for a given seed.
+
+    The largest segments take the ten strongly different ``tab10`` hues; the rest take
+    ``tab20``'s, shuffled so that neighbouring small segments rarely share a colour.
+    """
     import matplotlib
 
-    cmap = matplotlib.colormaps["tab20"]
+    strong = matplotlib.colormaps["tab10"]
+    soft = matplotlib.colormaps["tab20"]
     n = len(result.segments)
-    rng = np.random.default_rng(seed)
-    order = np.arange(n)
-    # Large segments take the first, most distinct colours; the tail is shuffled so that
-    # neighbouring small segments rarely share a colour.
-    if n > 20:
-        tail = order[20:].copy()
-        rng.shuffle(tail)
-        order[20:] = tail
-    return np.array([cmap(order[i] % 20) for i in range(n)])
+    colors = [strong(i) for i in range(min(n, 10))]
+    tail = np.arange(max(n - 10, 0))
+    np.random.default_rng(seed).shuffle(tail)
+    colors += [soft(i % 20) for i in tail]
+    return np.array(colors).reshape(n, 4)
 
 
 def colored_mesh(result: Segmentation, units_scale: float | None = None) -> trimesh.Trimesh:
