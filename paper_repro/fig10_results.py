@@ -57,9 +57,15 @@ def graspable(segmentation):
 
 
 # --- 2. Plan every object on its targets --------------------------------------------------
+# pybullet's duck is a free-form mesh, not exact quadric patches: at the default threshold
+# (RMS 0.5 % of the half-diagonal) its body splits into many regions. At 2 % (~1.3 mm RMS)
+# it comes out as the paper's Fig. 9 shows it: a body and a head ellipsoid.
+THRESHOLDS = {"pybullet_duck": 1.3**2}  # mm², a mean squared distance
+
 plans = {}
 for name in OBJECTS:
-    first = plan(name, gripper=GRIPPER, targets=[])  # decomposition only: choose targets
+    # Decomposition only, to choose the targets.
+    first = plan(name, gripper=GRIPPER, targets=[], threshold=THRESHOLDS.get(name))
     seg = first.segmentation
     if name in ("duck", "pybullet_duck"):
         targets = largest_ellipsoids(seg, 2)

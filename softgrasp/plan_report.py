@@ -246,7 +246,11 @@ def _draw_candidate(ax, result: PlanResult, candidate: Candidate, colors, title)
             poly_colors.append(color)
     # Patches are drawn last and on top: they lie under the (translucent) pads.
     ax.computed_zorder = False
-    ax.add_collection3d(Poly3DCollection(polys, facecolors=poly_colors, edgecolors="none"))
+    # Limits are set explicitly below; matplotlib's autoscale of 3-D collections can
+    # overflow on data it has kept from earlier axes (seen in fig10_results.py).
+    ax.add_collection3d(
+        Poly3DCollection(polys, facecolors=poly_colors, edgecolors="none"), autolim=False
+    )
     for contact in candidate.contacts:
         points, pressure = _patch_points(contact, k)
         if len(points):
