@@ -64,6 +64,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._validation import positive_finite_float
 from .collision import MeshCollider, check_gripper
 from .contact import (
     Pad,
@@ -348,7 +349,7 @@ class PlanResult:
 
 def object_properties(mesh, density: float = WATER_DENSITY) -> ObjectProperties:
     """Centre of mass, mass and torque scale of a mesh in metres (see :class:`ObjectProperties`)."""
-    density = _positive("density", density)
+    density = positive_finite_float("density", density)
     volume = float(mesh.volume) if mesh.is_watertight else float("nan")
     if mesh.is_watertight and volume > 0:
         center, source = np.asarray(mesh.center_mass, dtype=float), "volume"
@@ -359,16 +360,6 @@ def object_properties(mesh, density: float = WATER_DENSITY) -> ObjectProperties:
         volume = float(mesh.convex_hull.volume)
     scale = float(np.max(np.linalg.norm(mesh.vertices - center, axis=1)))
     return ObjectProperties(center, source, volume, density * volume, density, scale)
-
-
-def _positive(name, value) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be a positive number, got {value!r}") from None
-    if not (math.isfinite(number) and number > 0):
-        raise ValueError(f"{name}: must be a positive number, got {value!r}")
-    return number
 
 
 # --------------------------------------------------------------------------------------
@@ -551,7 +542,7 @@ def plan(
     if mu is not None:
         changes["mu"] = mu
     if depth is not None:
-        changes["press_depth"] = _positive("depth", depth) * loaded.scale
+        changes["press_depth"] = positive_finite_float("depth", depth) * loaded.scale
     if changes:
         gripper = gripper.replace(**changes)
     settings = settings or PlanSettings()

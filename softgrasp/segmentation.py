@@ -25,6 +25,7 @@ import numpy as np
 import trimesh
 
 from . import _kernels
+from ._validation import positive_finite_float
 from .mesh import LoadedMesh, load_mesh
 from .moments import triangle_moments
 from .quadric import (
@@ -220,21 +221,11 @@ class Segmentation:
 
     def at(self, threshold: float) -> Segmentation:
         """The segmentation at a smaller threshold (input units²), read from the tree."""
-        t = _check_threshold(threshold) * self.loaded.scale**2
+        t = positive_finite_float("threshold", threshold) * self.loaded.scale**2
         return _segments_from_tree(self.loaded, self.tree, t, self.params)
 
     def by_type(self, kind: str) -> list:
         return [s for s in self.segments if s.type == kind]
-
-
-def _check_threshold(threshold) -> float:
-    try:
-        t = float(threshold)
-    except (TypeError, ValueError):
-        raise ValueError(f"threshold: must be a positive number, got {threshold!r}") from None
-    if not (np.isfinite(t) and t > 0):
-        raise ValueError(f"threshold: must be a positive number, got {threshold!r}")
-    return t
 
 
 def dual_edges(mesh: trimesh.Trimesh):
@@ -449,7 +440,8 @@ def decompose(
     loaded = source if isinstance(source, LoadedMesh) else load_mesh(source, units)
     params = params or DecompositionParams()
     if threshold is not None:
-        params = dataclasses.replace(params, threshold=_check_threshold(threshold))
+        threshold = positive_finite_float("threshold", threshold)
+        params = dataclasses.replace(params, threshold=threshold)
     mesh = loaded.mesh
     if params.threshold is None:
         half_diagonal = 0.5 * float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))

@@ -2,25 +2,17 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from softgrasp._validation import positive_finite_float
 
 __all__ = ["Pad", "positive_finite_float"]
 
 ORTHOGONALITY_TOLERANCE = 1e-6
 
 
-def positive_finite_float(name: str, value) -> float:
-    """Return ``value`` as a float, or raise ValueError naming ``name`` and the value."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}") from None
-    if not (math.isfinite(number) and number > 0.0):
-        raise ValueError(f"{name} must be positive and finite, got {value!r}")
-    return number
 
 
 def _finite_vector(name: str, value, unit: bool) -> np.ndarray:
