@@ -1,0 +1,55 @@
+"""Physics check of predicted grasp resistance: slip tests in MuJoCo (optional extra ``sim``).
+
+Pipeline stage: after the planner. It rebuilds a planned grasp in MuJoCo with the
+planned soft contacts (``mu``, ``en``) and measures the load at which the object slips:
+
+- :mod:`softgrasp.simulate.scene`: :class:`GraspScene` / :class:`PadSpec` (plain data) and
+  :func:`build_model` (the MJCF of two force-driven pads and the object);
+- :mod:`softgrasp.simulate.slip`: :func:`ramp_test` and :func:`hold_test`, slip detected
+  from relative velocities at the pads;
+- :mod:`softgrasp.simulate.plan_check`: :func:`simulate_plan` (plan JSON + candidate rank ->
+  ``grip``, ``torsion`` and ``worst`` tests, each predicted / simulated / ratio).
+
+SI units throughout (m, N, N·m). ``mujoco`` is imported only when a model is built, so
+this package imports without it.
+"""
+
+from softgrasp.simulate.plan_check import (
+    TESTS,
+    PlanFieldError,
+    SimulationReport,
+    SlipTest,
+    grasp_from_plan,
+    predictions,
+    run_tests,
+    simulate_plan,
+)
+from softgrasp.simulate.scene import (
+    CONTACT_PIECES,
+    GraspScene,
+    PadSpec,
+    SimSettings,
+    build_model,
+)
+from softgrasp.simulate.slip import HoldResult, RampResult, SlipRig, hold_test, ramp_test
+
+__all__ = [
+    "CONTACT_PIECES",
+    "TESTS",
+    "GraspScene",
+    "HoldResult",
+    "PadSpec",
+    "PlanFieldError",
+    "RampResult",
+    "SimSettings",
+    "SimulationReport",
+    "SlipRig",
+    "SlipTest",
+    "build_model",
+    "grasp_from_plan",
+    "hold_test",
+    "predictions",
+    "ramp_test",
+    "run_tests",
+    "simulate_plan",
+]

@@ -1,0 +1,641 @@
+"""Check one planned grasp in MuJoCo: rebuild it from the plan JSON and run the slip tests.
+
+From a plan (the JSON of ``softgrasp plan``, its dict, or a :class:`PlanResult`) and a
+candidate rank, :func:`simulate_plan` rebuilds the object (its mesh reloaded from the
+plan's ``source`` and ``units``; mass, centre of mass and gravity from the plan), the two
+pads of the candidate (touching the object, centred on the candidate's ``position``) and
+each pad's soft contact (``mu`` and ``en`` from the plan), and runs
+
+``grip``
+    Hold the weight. Predicted: the plan's ``min_grip_force``, the larger pad force
+    (``max_normal``; or the mean of the two, the actuator's force per jaw, if the plan
+    computed that: both are recomputed and the matching one is used, ``details
+    ["min_grip_force_is"]``). Simulated: that force, read back from MuJoCo's contacts, at
+    which the object starts to slip while the grip force ramps down. Also two holds at
+    0.9x and 1.1x the prediction (``slipped_at_0.9``, ``held_at_1.1``).
+``torsion``
+    No gravity, a known grip force ``F`` per pad, a torque about the closing axis ramped
+    until the object turns. Predicted: ``F mu (en_1 + en_2)`` (``2 F mu en`` for equal
+    pads), N·m.
+``worst``
+    No gravity, the same ``F``, a wrench ramped along the weakest direction ``u`` of the
+    wrench ball (:func:`softgrasp.quality.wrench_ball`, recomputed from the plan's contacts;
+    forces in N, torques divided by ``torque_scale``). The object is loaded with
+    ``-s u``, so the pads must supply ``+s u``; with a total normal force ``2F`` they can
+    up to ``s = 2 F epsilon``. Predicted and simulated are that magnitude ``s`` (N).
+
+Each result carries ``predicted``, ``simulated`` and ``ratio = simulated / predicted``.
+
+Two kinds of collision piece (``pieces``): ``"mesh"`` (default) collides each pad with the
+convex hull of the object's vertices under it (the first touch of a flat pad is on that
+hull), so MuJoCo's contact point is where the rigid mesh first touches the pad;
+``"probe"`` puts a sphere tangent to the pad at the planned contact point (the Winkler
+centre of pressure), which checks the quality model alone. MuJoCo takes ``en`` as an
+input: nothing here checks the eccentricity itself.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..mesh import LoadedMesh, MeshError, load_mesh, unit_scale
+from ..quality import Contact, min_effort, wrench_ball
+from .scene import CONTACT_PIECES, STANDARD_GRAVITY, GraspScene, PadSpec, SimSettings
+from .slip import hold_test, ramp_test
+
+__all__ = ["TESTS", "PlanFieldError", "SimulationReport", "SlipTest", "grasp_from_plan",
+           "predictions", "run_tests", "simulate_plan"]
+
+TESTS = ("grip", "torsion", "worst")
+GRIP_FACTORS = (0.9, 1.1)
+
+
+class PlanFieldError(ValueError):
+    """A plan that lacks what the simulation needs; the message names the field."""
+
+
+@dataclass(frozen=True)
+class SlipTest:
+    """One slip test: the prediction, MuJoCo's value and their ratio.
+
+    Attributes
+    ----------
+    test : str
+        ``"grip"``, ``"torsion"`` or ``"worst"``.
+    predicted, simulated : float
+        N (grip: the larger pad force; worst: the wrench magnitude ``s``) or N·m (torsion);
+        ``simulated`` is NaN when the object did not slip within the ramp.
+    ratio : float
+        ``simulated / predicted``.
+    unit : str
+    grip_force : float
+        Motor force per pad during the load (N); for ``grip`` the value at the slip.
+    normal_forces : (2,) tuple
+        Pad normal forces MuJoCo reported in the last held state, N.
+    held_at_1_1, slipped_at_0_9 : bool or None
+        ``grip`` only: the two holds at 1.1x and 0.9x the prediction.
+    details : dict
+        Test-specific values (the direction, a cross-check of the prediction, ...).
+    """
+
+    test: str
+    predicted: float
+    simulated: float
+    ratio: float
+    unit: str
+    grip_force: float
+    normal_forces: tuple
+    held_at_1_1: bool | None = None
+    slipped_at_0_9: bool | None = None
+    details: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        out = {"test": self.test, "predicted": _num(self.predicted),
+               "simulated": _num(self.simulated), "ratio": _num(self.ratio),
+               "unit": self.unit, "grip_force": _num(self.grip_force),
+               "normal_forces": [_num(v) for v in self.normal_forces]}
+        if self.test == "grip":
+            out["held_at_1.1"] = self.held_at_1_1
+            out["slipped_at_0.9"] = self.slipped_at_0_9
+        out["details"] = _plain(self.details)
+        return out
+
+
+@dataclass(frozen=True)
+class SimulationReport:
+    """All slip tests of one candidate.
+
+    Attributes
+    ----------
+    source, units : str
+        The plan's object and units.
+    rank, index : int
+        The candidate's rank and its index in the plan.
+    pieces : str
+        ``"mesh"`` or ``"probe"``.
+    tests : list of SlipTest
+    settings : SimSettings
+    mujoco_version : str
+    seconds : float
+        Wall time of the tests.
+    """
+
+    source: str
+    units: str
+    rank: int
+    index: int
+    pieces: str
+    tests: list
+    settings: SimSettings
+    mujoco_version: str
+    seconds: float
+
+    def to_dict(self) -> dict:
+        """The JSON of ``softgrasp simulate`` (a contract: ``tests`` is a list of objects
+        with ``test``, ``predicted``, ``simulated``, ``ratio`` and, for ``grip``,
+        ``held_at_1.1`` and ``slipped_at_0.9``)."""
+        return {
+            "source": self.source, "units": self.units, "candidate_rank": self.rank,
+            "candidate_index": self.index, "pieces": self.pieces,
+            "quantities": {"grip": "N (larger pad normal force)",
+                           "torsion": "N*m (torque about the closing axis)",
+                           "worst": "N (wrench magnitude along the wrench ball's weakest "
+                                    "direction, torques divided by torque_scale)",
+                           "ratio": "simulated / predicted"},
+            "tests": [t.to_dict() for t in self.tests],
+            "settings": _plain(asdict(self.settings)),
+            "mujoco_version": self.mujoco_version,
+            "seconds": round(self.seconds, 4),
+        }
+
+
+def _num(value):
+    if value is None:
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return _num(value)
+    return value
+
+
+# --------------------------------------------------------------------------------------
+# Reading the plan
+# --------------------------------------------------------------------------------------
+
+
+def _field(data, path: str, where: str = "plan"):
+    value = data
+    for key in path.split("."):
+        if not isinstance(value, dict) or key not in value or value[key] is None:
+            raise PlanFieldError(f"{where}: missing field {path!r}, which the simulation "
+                                 f"needs (is this the JSON of 'softgrasp plan'?)")
+        value = value[key]
+    return value
+
+
+def _vector_field(data, path: str, where: str, size: int = 3) -> np.ndarray:
+    value = _field(data, path, where)
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise PlanFieldError(f"{where}: field {path!r} must be {size} numbers, "
+                             f"got {value!r}") from None
+    if array.shape != (size,) or not np.all(np.isfinite(array)):
+        raise PlanFieldError(f"{where}: field {path!r} must be {size} finite numbers, "
+                             f"got {value!r}")
+    return array
+
+
+def _number_field(data, path: str, where: str, positive: bool = True) -> float:
+    value = _field(data, path, where)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
+            value) or (positive and value <= 0):
+        kind = "a positive number" if positive else "a number"
+        raise PlanFieldError(f"{where}: field {path!r} must be {kind}, got {value!r}")
+    return float(value)
+
+
+def read_plan(plan) -> tuple[dict, str | None]:
+    """The plan as a dict and the folder it came from (for relative mesh paths)."""
+    if isinstance(plan, dict):
+        return plan, None
+    if hasattr(plan, "candidates") and hasattr(plan, "segmentation"):
+        from ..plan_report import plan_to_dict
+
+        return plan_to_dict(plan), None
+    path = os.fspath(plan)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh), os.path.dirname(os.path.abspath(path))
+    except FileNotFoundError:
+        raise PlanFieldError(f"{path}: no such plan file") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise PlanFieldError(f"{path}: not a JSON plan ({exc})") from None
+
+
+def _candidate(data: dict, rank) -> dict:
+    if isinstance(rank, bool) or not isinstance(rank, (int, np.integer)):
+        raise PlanFieldError(f"candidate: the rank must be an integer >= 1, got {rank!r}")
+    candidates = _field(data, "candidates")
+    if not isinstance(candidates, list):
+        raise PlanFieldError(f"plan: field 'candidates' must be a list, got {candidates!r}")
+    ranks = sorted(c.get("rank") for c in candidates
+                   if isinstance(c, dict) and isinstance(c.get("rank"), int))
+    for c in candidates:
+        if isinstance(c, dict) and c.get("rank") == rank:
+            return c
+    available = f"ranks 1..{ranks[-1]}" if ranks else "no ranked (ok) candidate"
+    raise PlanFieldError(f"candidate: rank {rank!r} is not in the plan ({available})")
+
+
+def _load_object_mesh(data: dict, folder: str | None, mesh) -> LoadedMesh:
+    units = _field(data, "units")
+    if mesh is not None:
+        return mesh if isinstance(mesh, LoadedMesh) else load_mesh(mesh, units)
+    source = _field(data, "source")
+    tried = [source]
+    if folder and not os.path.isabs(source):
+        tried.append(os.path.join(folder, source))
+    error = None
+    for path in tried:
+        try:
+            return load_mesh(path, units)
+        except MeshError as exc:
+            error = exc
+    raise PlanFieldError(f"plan: field 'source' ({source!r}) cannot be reloaded to rebuild "
+                         f"the object: {error}")
+
+
+def _inertia(loaded: LoadedMesh, mass: float, center: np.ndarray) -> np.ndarray:
+    """Inertia about ``center`` (kg·m²) of the solid mesh (its convex hull if open)."""
+    mesh = loaded.mesh if loaded.mesh.is_watertight else loaded.mesh.convex_hull
+    unit = mesh.moment_inertia  # density 1, about mesh.center_mass
+    volume = float(mesh.volume)
+    offset = np.asarray(center, dtype=float) - np.asarray(mesh.center_mass, dtype=float)
+    inertia = unit * (mass / volume)
+    return inertia + mass * (offset @ offset * np.eye(3) - np.outer(offset, offset))
+
+
+def _mesh_piece(vertices: np.ndarray, position, closing, across, approach, width, height,
+                outward: float, band: float):
+    """Vertices under a pad's footprint within ``band`` of its first touch, and the touch.
+
+    ``outward`` is +1 for the pad on the ``+closing`` side. Returns ``(piece, touch)``
+    with ``touch`` the pad face's coordinate along ``closing``; ``piece`` is None when
+    no solid piece of at least four non-coplanar points lies under the pad.
+    """
+    from scipy.spatial import ConvexHull, QhullError
+
+    rel = vertices - position
+    inside = (np.abs(rel @ across) <= 0.5 * width) & (np.abs(rel @ approach) <= 0.5 * height)
+    along = outward * (rel[inside] @ closing)
+    if along.size == 0:
+        return None, None
+    top = float(along.max())
+    for widen in (1, 2, 4, 8):
+        chosen = vertices[inside][along >= top - widen * band]
+        if len(chosen) >= 4:
+            try:
+                hull = ConvexHull(chosen)
+            except QhullError:
+                continue
+            return chosen[hull.vertices], float(position @ closing + outward * top)
+    return None, float(position @ closing + outward * top)
+
+
+@dataclass(frozen=True)
+class PlannedGrasp:
+    """What the plan says about one candidate, in SI units (see :func:`grasp_from_plan`)."""
+
+    scene: GraspScene
+    contacts: tuple
+    min_grip_force: float
+    epsilon: float
+    epsilon_tol: float
+    epsilon_iterations: int
+    rank: int
+    index: int
+    source: str
+    units: str
+    notes: tuple
+
+
+def grasp_from_plan(plan, rank: int, pieces: str = "mesh", mesh=None) -> PlannedGrasp:
+    """Rebuild candidate ``rank`` of a plan as a :class:`GraspScene` (SI units).
+
+    Parameters
+    ----------
+    plan : path, dict or PlanResult
+    rank : int
+        The candidate's rank (1 = best).
+    pieces : {"mesh", "probe"}
+        Collision pieces (see the module docstring).
+    mesh : LoadedMesh, trimesh.Trimesh or path, optional
+        The object, when it should not be reloaded from the plan's ``source``.
+
+    Raises
+    ------
+    PlanFieldError
+        A missing or malformed field (named), a rank not in the plan, an object that
+        cannot be reloaded or does not match the plan.
+    """
+    if pieces not in CONTACT_PIECES:
+        raise ValueError(f"pieces: must be one of {CONTACT_PIECES}, got {pieces!r}")
+    data, folder = read_plan(plan)
+    if not isinstance(data, dict):
+        raise PlanFieldError(f"plan: must be a JSON object, got {type(data).__name__}")
+    units = _field(data, "units")
+    try:
+        k = unit_scale(units)  # metres per plan unit
+    except ValueError as exc:
+        raise PlanFieldError(f"plan: field 'units': {exc}") from None
+    candidate = _candidate(data, rank)
+    where = f"candidate rank {rank}"
+    if candidate.get("status") != "ok":
+        raise PlanFieldError(f"{where}: status {candidate.get('status')!r}, only 'ok' "
+                             f"candidates can be simulated")
+    width = _number_field(data, "gripper.pad_width", "plan") * k
+    height = _number_field(data, "gripper.pad_height", "plan") * k
+    thickness = _number_field(data, "gripper.pad_thickness", "plan") * k
+    press = _number_field(data, "gripper.press_depth", "plan") * k
+    mu = _number_field(data, "gripper.mu", "plan", positive=False)
+    com = _vector_field(data, "object.center_of_mass", "plan") * k
+    mass = _number_field(data, "object.mass", "plan")
+    torque_scale = _number_field(data, "object.torque_scale", "plan") * k
+    gravity = _vector_field(data, "evaluation.gravity", "plan")
+    gravity = gravity / np.linalg.norm(gravity)
+    position = _vector_field(candidate, "position", where) * k
+    approach = _vector_field(candidate, "approach", where)
+    closing = _vector_field(candidate, "closing", where)
+    across = np.cross(approach, closing)
+    contacts_data = _field(candidate, "contacts", where)
+    if not isinstance(contacts_data, list) or len(contacts_data) != 2:
+        raise PlanFieldError(f"{where}: field 'contacts' must list the two pads' contacts")
+    min_grip = _number_field(candidate, "quality.min_grip_force", where)
+    epsilon = _number_field(candidate, "quality.epsilon", where, positive=False)
+    evaluation = data.get("evaluation", {})
+    tol = float(evaluation.get("epsilon_tol") or 1e-2)
+    iterations = int(evaluation.get("epsilon_iterations") or 10)
+
+    loaded = _load_object_mesh(data, folder, mesh)
+    if abs(loaded.scale - k) > 1e-12 * k:
+        raise PlanFieldError(f"plan: field 'units' ({units!r}) differs from the mesh's "
+                             f"({loaded.units!r})")
+    vertices = np.asarray(loaded.mesh.vertices, dtype=float)
+    extent = float(np.ptp(vertices, axis=0).max())
+    center_check = (np.asarray(loaded.mesh.center_mass) if loaded.mesh.is_watertight
+                    else com)
+    if np.linalg.norm(center_check - com) > 1e-6 * extent:
+        raise PlanFieldError(f"plan: field 'source' ({data.get('source')!r}) reloads to a "
+                             f"mesh whose centre of mass is not the plan's "
+                             f"object.center_of_mass; the file has changed")
+    inertia = _inertia(loaded, mass, com)
+
+    pads, contacts, notes = [], [], []
+    curvatures = np.asarray(candidate.get("curvatures") or [0.0, 0.0], dtype=float) / k
+    probe_radius = float(np.clip(1.0 / max(float(np.max(curvatures)), 1e-9), 1e-3, 0.1))
+    for i, contact in enumerate(contacts_data, start=1):
+        cw = f"{where}, contacts[{i - 1}]"
+        point = _vector_field(contact, "point", cw) * k
+        normal = _vector_field(contact, "normal", cw)
+        normal = normal / np.linalg.norm(normal)
+        en = _number_field(contact, "en", cw, positive=False) * k
+        outward = 1.0 if i == 1 else -1.0
+        piece = None
+        touch = float(point @ closing)
+        if pieces == "mesh":
+            piece, mesh_touch = _mesh_piece(vertices, position, closing, across, approach,
+                                            width, height, outward, press)
+            if piece is None:
+                notes.append(f"pad {i}: no solid mesh piece under the pad; a probe sphere "
+                             f"at the planned contact point is used instead")
+            else:
+                touch = mesh_touch
+        face = position + (touch - position @ closing) * closing
+        pads.append(PadSpec(face, normal, across, width, height, thickness, mu, en, point,
+                            piece, probe_radius))
+        contacts.append(Contact(point, normal, mu, en, "soft"))
+    scene = GraspScene(mass, com, inertia, gravity, tuple(pads), torque_scale,
+                       label=f"{os.path.basename(str(data.get('source', 'plan')))}_rank{rank}")
+    return PlannedGrasp(scene, tuple(contacts), min_grip, epsilon, tol, iterations, int(rank),
+                        int(candidate.get("index", -1)), str(data.get("source")), units,
+                        tuple(notes))
+
+
+# --------------------------------------------------------------------------------------
+# Predictions and tests
+# --------------------------------------------------------------------------------------
+
+
+def predictions(grasp: PlannedGrasp, grip_force: float) -> dict:
+    """Predicted resistances for the three tests (SI units) and their cross-checks."""
+    scene = grasp.scene
+    c = scene.closing
+    weight = scene.mass * STANDARD_GRAVITY * scene.gravity
+    ens = [p.en for p in scene.pads]
+    mu = scene.pads[0].mu
+    ball = wrench_ball(grasp.contacts, scene.center_of_mass, scene.torque_scale, norm="L1",
+                       tol=grasp.epsilon_tol, max_iterations=grasp.epsilon_iterations)
+    direction = np.asarray(ball.direction, dtype=float)
+    physical = np.r_[direction[:3], direction[3:] * scene.torque_scale]
+    effort = min_effort(grasp.contacts, -physical, scene.center_of_mass,
+                        objective="sum_normal")
+    gravity_load = np.r_[weight, 0.0, 0.0, 0.0]
+    largest = min_effort(grasp.contacts, gravity_load, scene.center_of_mass, "max_normal")
+    total = min_effort(grasp.contacts, gravity_load, scene.center_of_mass, "sum_normal")
+    return {
+        "grip": grasp.min_grip_force,
+        "grip_definition": _grip_definition(grasp.min_grip_force, largest, total),
+        "closing_weight": float(weight @ c),
+        "torsion": grip_force * mu * float(sum(ens)),
+        "worst": 2.0 * grip_force * float(ball.value),
+        "worst_epsilon": float(ball.value),
+        "worst_epsilon_status": ball.status,
+        "worst_direction": direction,
+        "worst_wrench_unit": physical,
+        # The same limit from the least total normal force that resists -u (one SOCP).
+        "worst_socp": (2.0 * grip_force / effort.value if effort.status == "optimal"
+                       else float("nan")),
+    }
+
+
+def _grip_definition(value: float, largest, total) -> str:
+    """Which force the plan's ``min_grip_force`` is: the larger pad force or the mean.
+
+    The two differ only when the weight has a component along the closing axis (the
+    pads' normal forces then differ by it); the plan is recomputed both ways and the one
+    that matches names the meaning (``"max_normal"`` when they agree).
+    """
+    candidates = {"max_normal": largest.value if largest.status == "optimal" else np.nan,
+                  "mean_normal": 0.5 * total.value if total.status == "optimal" else np.nan}
+    errors = {k: abs(v - value) / value for k, v in candidates.items() if np.isfinite(v)}
+    if not errors:
+        return "max_normal"
+    return min(errors, key=lambda k: (errors[k] > 1e-3, k != "max_normal", errors[k]))
+
+
+def _ratio(simulated: float, predicted: float) -> float:
+    return simulated / predicted if predicted > 0 and math.isfinite(simulated) else math.nan
+
+
+def _geometry(ramp, grasp: PlannedGrasp, wrench, objective: str, total: float | None):
+    """Where MuJoCo's contacts are, and the prediction redone at those contacts.
+
+    The prediction at MuJoCo's contacts separates two causes of a disagreement: the
+    contact location (a rigid mesh touches a flat pad at a vertex of its hull, not at the
+    Winkler centre of pressure) and the contact mechanics. ``wrench`` is the unit load
+    (the object's external wrench per unit ramp value); with ``total`` the prediction is
+    ``total / (least total normal force resisting it)``, else the least larger pad force.
+    """
+    points, normals = ramp.contact_points, ramp.contact_normals
+    out = {"contacts_per_pad": ramp.contacts,
+           "mujoco_contact_points_m": points,
+           "contact_offset_m": np.linalg.norm(points - np.array(
+               [c.position for c in grasp.contacts]), axis=1),
+           "normal_angle_deg": np.degrees(np.arccos(np.clip(np.abs(np.sum(
+               normals * np.array([c.normal for c in grasp.contacts]), axis=1)), 0, 1)))}
+    if np.all(np.isfinite(points)) and np.all(np.isfinite(normals)):
+        moved = [Contact(p, n, c.mu, c.en, "soft") for p, n, c in zip(points, normals,
+                                                                         grasp.contacts,
+                                                                         strict=True)]
+        mean = objective == "mean_normal"
+        effort = min_effort(moved, wrench, grasp.scene.center_of_mass,
+                            objective="sum_normal" if mean else objective)
+        value = float("nan")
+        if effort.status == "optimal":
+            value = effort.value / (2.0 if mean else 1.0)
+            if total is not None:
+                value = total / value
+        out["predicted_at_mujoco_contacts"] = value
+    return out
+
+
+def grip_test(grasp: PlannedGrasp, predicted: dict, settings: SimSettings) -> SlipTest:
+    scene, force = grasp.scene, predicted["grip"]
+    definition = predicted["grip_definition"]
+    # At rest p1 + p2 = 2 motor and p1 - p2 = the weight along the closing axis.
+    half_closing = 0.5 * abs(predicted["closing_weight"]) if definition == "max_normal" else 0.0
+
+    def motor(pad_force):
+        return max(pad_force - half_closing, 0.0)
+
+    ramp = ramp_test(scene, motor, lambda rig, value: None, 1.5 * force, 0.3 * force,
+                     gravity=True, settings=settings)
+    measure = np.max if definition == "max_normal" else np.mean
+    simulated = float(measure(ramp.normal_forces)) if ramp.slipped else math.nan
+    holds = {f: hold_test(scene, motor(f * force), settings=settings) for f in GRIP_FACTORS}
+    return SlipTest("grip", force, simulated, _ratio(simulated, force), "N",
+                    motor(ramp.load) if ramp.slipped else math.nan,
+                    tuple(ramp.normal_forces), held_at_1_1=holds[1.1].held,
+                    slipped_at_0_9=not holds[0.9].held,
+                    details={"closing_weight_N": predicted["closing_weight"],
+                             "min_grip_force_is": definition,
+                             "hold_max_speed_m_s": {str(f): h.max_speed
+                                                    for f, h in holds.items()},
+                             **_geometry(ramp, grasp, np.r_[scene.mass * STANDARD_GRAVITY
+                                                            * scene.gravity, 0, 0, 0],
+                                         definition, None)})
+
+
+def torsion_test(grasp: PlannedGrasp, predicted: dict, grip_force: float,
+                 settings: SimSettings) -> SlipTest:
+    scene = grasp.scene
+    c = scene.closing
+    target = predicted["torsion"]
+    ramp = ramp_test(scene, grip_force,
+                     lambda rig, value: rig.apply_wrench(np.r_[0.0, 0.0, 0.0, value * c]),
+                     0.0, settings.ramp_overshoot * target, gravity=False, settings=settings)
+    simulated = ramp.load if ramp.slipped else math.nan
+    return SlipTest("torsion", target, simulated, _ratio(simulated, target), "N*m",
+                    grip_force, tuple(ramp.normal_forces),
+                    details={"en_m": [p.en for p in scene.pads], "mu": scene.pads[0].mu,
+                             **_geometry(ramp, grasp, np.r_[0.0, 0.0, 0.0, c], "sum_normal",
+                                         2.0 * grip_force)})
+
+
+def worst_test(grasp: PlannedGrasp, predicted: dict, grip_force: float,
+               settings: SimSettings) -> SlipTest:
+    scene = grasp.scene
+    unit = predicted["worst_wrench_unit"]
+    target = predicted["worst"]
+    ramp = ramp_test(scene, grip_force, lambda rig, value: rig.apply_wrench(-value * unit),
+                     0.0, settings.ramp_overshoot * target, gravity=False, settings=settings)
+    simulated = ramp.load if ramp.slipped else math.nan
+    return SlipTest("worst", target, simulated, _ratio(simulated, target), "N", grip_force,
+                    tuple(ramp.normal_forces),
+                    details={"direction": predicted["worst_direction"],
+                             "epsilon": predicted["worst_epsilon"],
+                             "epsilon_status": predicted["worst_epsilon_status"],
+                             "plan_epsilon": grasp.epsilon,
+                             "predicted_by_min_effort": predicted["worst_socp"],
+                             **_geometry(ramp, grasp, -unit, "sum_normal",
+                                         2.0 * grip_force)})
+
+
+def _tests(test) -> tuple:
+    names = TESTS if test in ("all", None) else (test,) if isinstance(test, str) else tuple(test)
+    for name in names:
+        if name not in TESTS:
+            raise ValueError(f"test: must be one of {TESTS + ('all',)}, got {name!r}")
+    return names
+
+
+def run_tests(grasp: PlannedGrasp, test="all", grip_force: float | None = None,
+              settings: SimSettings | None = None) -> list:
+    """Run the named tests on a rebuilt grasp; see :func:`simulate_plan`."""
+    names = _tests(test)
+    settings = settings or SimSettings()
+    if grip_force is None:
+        grip_force = 2.0 * grasp.min_grip_force
+    elif not (isinstance(grip_force, (int, float)) and math.isfinite(grip_force)
+              and grip_force > 0):
+        raise ValueError(f"grip_force: must be a positive number of newtons, got "
+                         f"{grip_force!r}")
+    predicted = predictions(grasp, float(grip_force))
+    out = []
+    for name in names:
+        if name == "grip":
+            out.append(grip_test(grasp, predicted, settings))
+        elif name == "torsion":
+            out.append(torsion_test(grasp, predicted, float(grip_force), settings))
+        else:
+            out.append(worst_test(grasp, predicted, float(grip_force), settings))
+    return out
+
+
+def simulate_plan(plan, candidate: int, test="all", pieces: str = "mesh",
+                  grip_force: float | None = None, settings: SimSettings | None = None,
+                  mesh=None) -> SimulationReport:
+    """Rebuild a planned grasp in MuJoCo and run its slip tests.
+
+    Parameters
+    ----------
+    plan : path, dict or PlanResult
+        The JSON of ``softgrasp plan`` (or its dict / the result it came from).
+    candidate : int
+        Rank of the candidate (1 = best).
+    test : {"grip", "torsion", "worst", "all"} or sequence of them
+    pieces : {"mesh", "probe"}
+        Collision pieces (see the module docstring).
+    grip_force : float, optional
+        Motor force per pad for ``torsion`` and ``worst``, N (default: twice the plan's
+        ``min_grip_force``).
+    settings : SimSettings, optional
+    mesh : optional
+        The object, instead of reloading the plan's ``source``.
+
+    Returns
+    -------
+    SimulationReport
+    """
+    from .scene import import_mujoco
+
+    mujoco = import_mujoco()
+    names = _tests(test)
+    start = time.perf_counter()
+    grasp = grasp_from_plan(plan, candidate, pieces, mesh)
+    tests = run_tests(grasp, names, grip_force, settings)
+    for t in tests:
+        if grasp.notes:
+            t.details["notes"] = list(grasp.notes)
+    return SimulationReport(grasp.source, grasp.units, grasp.rank, grasp.index, pieces,
+                            tests, settings or SimSettings(), mujoco.__version__,
+                            time.perf_counter() - start)
