@@ -102,12 +102,31 @@ def test_backends_agree_on_random_grasps():
 def test_objectives_are_ordered():
     contacts = [Contact([-0.03, 0.0, 0.01], [1, 0, 0], 0.6, 0.01),
                 Contact([0.03, 0.0, 0.01], [-1, 0, 0], 0.4, 0.005)]
-    wrench = [0.0, -0.2, -1.5, 0.01, 0.0, 0.005]  # a push along the jaw axis defeats "grip"
+    wrench = [0.3, -0.2, -1.5, 0.01, 0.0, 0.005]  # 0.3 N along the jaw axis: unequal pads
     values = {o: min_effort(contacts, wrench, [0, 0, 0], o).value for o in
               ("max_normal", "sum_normal", "grip")}
     assert values["max_normal"] <= values["sum_normal"] + 1e-9
     assert values["sum_normal"] <= 2 * values["max_normal"] + 1e-9
-    assert values["max_normal"] <= values["grip"] * (1 + 1e-7)
+    # grip is the mean normal force; equilibrium along x fixes p_1 - p_2 = -0.3 N.
+    assert values["grip"] == pytest.approx(values["sum_normal"] / 2, rel=1e-7)
+    assert values["max_normal"] == pytest.approx(values["grip"] + 0.3 / 2, rel=1e-6)
+
+
+def test_grip_is_the_mean_normal_force_for_any_number_of_jaws():
+    rng = np.random.default_rng(3)
+    optimal = {2: 0, 3: 0, 4: 0}
+    for trial in range(30):
+        k = 2 + trial % 3
+        contacts = random_grasp(rng, k)
+        wrench = np.concatenate([0.3 * rng.normal(size=3), 0.003 * rng.normal(size=3)])
+        grip = min_effort(contacts, wrench, [0, 0, 0], "grip")
+        total = min_effort(contacts, wrench, [0, 0, 0], "sum_normal")
+        assert grip.status == total.status
+        if grip.status == "optimal":
+            assert grip.value == pytest.approx(total.value / k, rel=1e-7)
+            assert grip.value == pytest.approx(grip.forces[:, 0].mean(), rel=1e-7)
+            optimal[k] += 1
+    assert min(optimal.values()) >= 2
 
 
 def test_torque_reference_point_matters():

@@ -9,8 +9,33 @@ that minimise one of
 
 - ``"max_normal"``: the largest normal force ``max_i p_i``;
 - ``"sum_normal"``: the total normal force ``sum_i p_i``;
-- ``"grip"``: a parallel gripper squeezes every jaw with the same force, ``p_i = g`` for all
-  contacts (one contact per jaw); the value is that grip force ``g``.
+- ``"grip"``: the squeeze ``g`` that a parallel gripper's actuator must apply per jaw (one
+  contact per jaw, each jaw closing along its contact's normal).
+
+Why ``"grip"`` is the mean normal force and not ``p_i = g`` on every contact
+---------------------------------------------------------------------------
+A parallel gripper drives its jaws through a synchronising mechanism (rack and pinion,
+linkage) from one actuator, and its body is held by the arm. The closing coordinate moves
+every jaw by the same ``d`` along its closing direction, here the contact normal ``n_i``, so
+by virtual work the actuator supplies ``sum_i f_i . n_i = sum_i p_i`` on that coordinate:
+per jaw ``g = (1/k) sum_i p_i``. Whatever the jaws' normal forces differ by (the net force
+along the jaw axis, such as the share of the weight along a tilted axis) is carried by the
+mechanism into the body and the arm, and equilibrium fixes it: for two exactly opposed pads
+``p_1 - p_2 = -w_ext . n_1``. When the load has no component along the axis the optimal
+forces are equal, ``p_1 = p_2 = g`` (both jaws push with the same force), and ``g`` is
+``max_normal``; the closed form for weight ``mg`` and torque ``T`` about the axis of two
+pads is ``g = sqrt((mg/2)² + (T/(2 en))²)/mu``. In general
+``sum_normal/k <= max_normal``, so ``grip <= max_normal``.
+
+Imposing ``p_i = g`` on every contact instead models a floating gripper whose jaws pass no
+axial force to the body, and it is singular exactly where parallel grippers work: for
+opposed pads ``p_1 n + p_2 (-n)`` vanishes when ``p_1 = p_2``, tangential forces are
+orthogonal to ``n``, so the coupled equilibrium map has rank 5 and any axial load, however
+small, is unbalanced. A planner grasp whose axis was tilted 1.8e-6 rad from horizontal (an
+axial load of 1.7e-6 N on 0.98 N of weight) came back ``"infeasible"`` from both backends,
+and larger tilts made Clarabel stop with ``InsufficientProgress`` (the dependent coupled
+equations escaped the rank reduction below, which sees only the uncoupled maps). With the
+mean there is no coupling row and no extra variable: the program is ``sum_normal`` scaled.
 
 Both backends state the same program: ``"cvxpy"`` models it readably, ``"clarabel"`` builds
 Clarabel's sparse matrices directly from a pattern cached per structure (the fast path).
@@ -83,8 +108,8 @@ def _validate(contacts, wrench, center, objective, backend):
 def _structure(dimensions: tuple[int, ...], objective: str, equations: int = 6):
     """Row layout, cones and sparsity of the direct program for one cone-type signature."""
     k = len(dimensions)
-    n = 4 * k + (objective != "sum_normal")
-    t = 4 * k  # index of the epigraph / grip variable
+    n = 4 * k + (objective == "max_normal")
+    t = 4 * k  # index of the max_normal epigraph variable
     zero_rows, nonneg_rows, soc_blocks = [], [], []
     # Rows are recorded as (coefficient list [(col, value)], b-kind) with values filled later.
     zero_rows.extend(("equilibrium", r) for r in range(equations))
@@ -97,9 +122,7 @@ def _structure(dimensions: tuple[int, ...], objective: str, equations: int = 6):
             soc_blocks.append((i, 3))
         else:
             soc_blocks.append((i, 4))
-        if objective == "grip":
-            zero_rows.append(("grip", i))
-        elif objective == "max_normal":
+        if objective == "max_normal":
             nonneg_rows.append(("max", i))
     m = len(zero_rows) + len(nonneg_rows) + sum(size for _, size in soc_blocks)
     mask = np.zeros((m, n), dtype=bool)
@@ -107,10 +130,8 @@ def _structure(dimensions: tuple[int, ...], objective: str, equations: int = 6):
     for kind, index in zero_rows:
         if kind == "equilibrium":
             mask[row, : 4 * k] = True
-        elif kind == "fix":
+        else:  # fix
             mask[row, index] = True
-        else:
-            mask[row, [4 * index, t]] = True
         row += 1
     for kind, index in nonneg_rows:
         mask[row, 4 * index] = True
@@ -128,10 +149,10 @@ def _structure(dimensions: tuple[int, ...], objective: str, equations: int = 6):
         cones.append(clarabel.NonnegativeConeT(len(nonneg_rows)))
     cones.extend(clarabel.SecondOrderConeT(size) for _, size in soc_blocks)
     q = np.zeros(n)
-    if objective == "sum_normal":
-        q[0 : 4 * k : 4] = 1.0
-    else:
+    if objective == "max_normal":
         q[t] = 1.0
+    else:  # sum_normal, or grip: the mean normal force (module docstring)
+        q[0 : 4 * k : 4] = 1.0 if objective == "sum_normal" else 1.0 / k
     solver = ReusableSolver(q, SparsePattern(mask), cones)
     return zero_rows, nonneg_rows, soc_blocks, m, n, q, solver
 
@@ -148,12 +169,8 @@ def _solve_direct(contacts, maps, wrench, objective):
     A[:equations, : 4 * k] = maps.transpose(1, 0, 2).reshape(equations, 4 * k)
     b[:equations] = -wrench
     row = equations
-    for kind, index in zero_rows[equations:]:
-        if kind == "fix":
-            A[row, index] = 1.0
-        else:  # grip: p_i - g = 0
-            A[row, 4 * index] = 1.0
-            A[row, t] = -1.0
+    for _, index in zero_rows[equations:]:  # fix
+        A[row, index] = 1.0
         row += 1
     for kind, index in nonneg_rows:  # s = b - A x >= 0
         if kind == "nonneg_p":
@@ -198,10 +215,8 @@ def _solve_cvxpy(contacts, maps, wrench, objective):
         effort = cp.sum(p)
     elif objective == "max_normal":
         effort = cp.max(p)
-    else:
-        grip = cp.Variable()
-        constraints.append(p == grip)
-        effort = grip
+    else:  # grip: the actuator's squeeze per jaw, the mean normal force (module docstring)
+        effort = cp.sum(p) / k
     problem = cp.Problem(cp.Minimize(effort), constraints)
     try:
         with warnings.catch_warnings():  # an inaccurate solve is reported through the status
@@ -247,7 +262,9 @@ def min_effort(contacts, wrench, center, objective="max_normal", backend="clarab
     center : array_like, shape (3,)
         Reference point of the torques (metres).
     objective : {"max_normal", "sum_normal", "grip"}
-        See the module docstring. ``"grip"`` couples all normal forces to one value.
+        See the module docstring. ``"grip"`` is the squeeze per jaw of a parallel gripper,
+        the mean normal force; the mechanism and the arm carry any difference between the
+        jaws' normal forces, so ``forces[:, 0]`` need not all equal ``value``.
     backend : {"clarabel", "cvxpy"}
         ``"clarabel"`` is the direct sparse fast path; ``"cvxpy"`` the readable model.
 
