@@ -143,7 +143,9 @@ class SimulationReport:
         return {
             "source": self.source, "units": self.units, "candidate_rank": self.rank,
             "candidate_index": self.index, "pieces": self.pieces,
-            "quantities": {"grip": "N (larger pad normal force)",
+            "quantities": {"grip": "N (pad normal force: the larger of the two, or their "
+                                   "mean, as the plan's min_grip_force is defined; see "
+                                   "details.min_grip_force_is)",
                            "torsion": "N*m (torque about the closing axis)",
                            "worst": "N (wrench magnitude along the wrench ball's weakest "
                                     "direction, torques divided by torque_scale)",
