@@ -21,11 +21,11 @@ by virtual work the actuator supplies ``sum_i f_i . n_i = sum_i p_i`` on that co
 per jaw ``g = (1/k) sum_i p_i``. Whatever the jaws' normal forces differ by (the net force
 along the jaw axis, such as the share of the weight along a tilted axis) is carried by the
 mechanism into the body and the arm, and equilibrium fixes it: for two exactly opposed pads
-``p_1 - p_2 = -w_ext . n_1``. When the load has no component along the axis the optimal
-forces are equal, ``p_1 = p_2 = g`` (both jaws push with the same force), and ``g`` is
-``max_normal``; the closed form for weight ``mg`` and torque ``T`` about the axis of two
-pads is ``g = sqrt((mg/2)² + (T/(2 en))²)/mu``. In general
-``sum_normal/k <= max_normal``, so ``grip <= max_normal``.
+``p_1 - p_2 = -w_ext . n_1`` whatever the objective, so ``max_normal = g + |w_ext . n_1|/2``
+exactly. When the load has no component along the axis the forces are equal,
+``p_1 = p_2 = g`` (both jaws push with the same force) and ``g`` is ``max_normal``; for
+weight ``mg`` across the axis and torque ``T`` about it, on two equal pads on one normal
+line, ``g = sqrt((mg/2)² + (T/(2 en))²)/mu``. In general ``grip <= max_normal``.
 
 Imposing ``p_i = g`` on every contact instead models a floating gripper whose jaws pass no
 axial force to the body, and it is singular exactly where parallel grippers work: for
@@ -34,8 +34,9 @@ orthogonal to ``n``, so the coupled equilibrium map has rank 5 and any axial loa
 small, is unbalanced. A planner grasp whose axis was tilted 1.8e-6 rad from horizontal (an
 axial load of 1.7e-6 N on 0.98 N of weight) came back ``"infeasible"`` from both backends,
 and larger tilts made Clarabel stop with ``InsufficientProgress`` (the dependent coupled
-equations escaped the rank reduction below, which sees only the uncoupled maps). With the
-mean there is no coupling row and no extra variable: the program is ``sum_normal`` scaled.
+equations escaped the rank reduction below, which sees only the uncoupled maps); on the
+benchmark's 20 two-pad grasps (normals up to ~15° from opposed) it was infeasible on all.
+With the mean there is no coupling row and no extra variable: ``sum_normal`` scaled by 1/k.
 
 Both backends state the same program: ``"cvxpy"`` models it readably, ``"clarabel"`` builds
 Clarabel's sparse matrices directly from a pattern cached per structure (the fast path).
