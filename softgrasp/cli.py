@@ -189,10 +189,72 @@ def run_objects(args) -> int:
     return 0
 
 
+def add_simulate(sub) -> None:
+    p = sub.add_parser(
+        "simulate",
+        help="check a planned grasp's predicted resistance in MuJoCo (slip tests)",
+        description="Rebuild one candidate of a plan JSON in MuJoCo (object, two force-driven "
+        "pads, each pad's soft contact with mu and mu*e_n from the plan) and run slip tests: "
+        "grip (hold the weight at 0.9x and 1.1x the predicted min_grip_force, and the force "
+        "at which it slips), torsion (torque about the closing axis against F mu (e_n1 + "
+        "e_n2)), worst (a wrench along the wrench ball's weakest direction against "
+        "2 F epsilon). Needs the optional extra: pip install 'softgrasp[sim]'.",
+    )
+    p.add_argument("plan", help="plan JSON written by 'softgrasp plan --json'")
+    p.add_argument("--candidate", type=int, required=True, metavar="RANK",
+                   help="rank of the candidate to simulate (1 = best)")
+    p.add_argument("--test", choices=("grip", "torsion", "worst", "all"), default="all",
+                   help="which slip test to run (default all)")
+    p.add_argument("--pieces", choices=("mesh", "probe"), default="mesh",
+                   help="what the pads touch: the convex hull of the mesh under each pad "
+                   "(default) or a sphere tangent at the planned contact point")
+    p.add_argument("--grip-force", type=float, default=None, metavar="N",
+                   help="motor force per pad for torsion and worst, N (default: twice the "
+                   "plan's min_grip_force)")
+    p.add_argument("--json", metavar="OUT", help="write the results as JSON")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --json file")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def run_simulate(args) -> int:
+    from .report import check_writable, write_json
+
+    if args.json:
+        check_writable(args.json, args.force)
+    try:
+        from .simulate import simulate_plan
+
+        report = simulate_plan(args.plan, args.candidate, test=args.test, pieces=args.pieces,
+                               grip_force=args.grip_force)
+    except ImportError as exc:
+        raise ValueError(str(exc)) from None
+    data = report.to_dict()
+    if args.json:
+        write_json(data, args.json, overwrite=args.force)
+    if not args.quiet:
+        print(f"{data['source']}: candidate rank {data['candidate_rank']} (index "
+              f"{data['candidate_index']}), pieces {data['pieces']}, MuJoCo "
+              f"{data['mujoco_version']}, {data['seconds']:.2f} s")
+        print(f"{'test':<8} {'predicted':>11} {'simulated':>11} {'ratio':>7}  unit")
+        for t in data["tests"]:
+            simulated = "no slip" if t["simulated"] is None else f"{t['simulated']:.5g}"
+            ratio = "-" if t["ratio"] is None else f"{t['ratio']:.4f}"
+            extra = ""
+            if t["test"] == "grip":
+                extra = (f"  held at 1.1x: {t['held_at_1.1']}, slipped at 0.9x: "
+                         f"{t['slipped_at_0.9']}")
+            print(f"{t['test']:<8} {t['predicted']:>11.5g} {simulated:>11} {ratio:>7}  "
+                  f"{t['unit']}{extra}")
+        if args.json:
+            print(f"wrote {args.json}")
+    return 0
+
+
 COMMANDS = {
     "decompose": (add_decompose, run_decompose),
     "objects": (add_objects, run_objects),
     "plan": (add_plan, run_plan),
+    "simulate": (add_simulate, run_simulate),
 }
 
 
