@@ -32,6 +32,7 @@ _LAZY = {
     "Candidate": "softgrasp.planner",
     "Gripper": "softgrasp.gripper",
     "load_gripper": "softgrasp.gripper",
+    "run_sweep": "softgrasp.sweep",
 }
 
 __all__ = sorted(_LAZY) + ["__version__"]

@@ -189,6 +189,79 @@ def run_objects(args) -> int:
     return 0
 
 
+def add_sweep(sub) -> None:
+    p = sub.add_parser(
+        "sweep",
+        help="plan every object at every point of a parameter grid (resumable)",
+        description="Run the planner over a grid of parameters given in a TOML config "
+        "(objects, units, [fixed], [grid] of dotted names such as \"gripper.mu\"; see "
+        "softgrasp.sweep.config) and write DIR/results.csv (one row per candidate), "
+        "points.csv, failures.csv and manifest.json. Points already stored in DIR are "
+        "skipped, so an interrupted sweep resumes where it stopped.",
+    )
+    p.add_argument("config", nargs="?", help="sweep config TOML file")
+    p.add_argument("--out", metavar="DIR", help="sweep folder (created, or resumed)")
+    p.add_argument("--executor", choices=("serial", "process", "dask"), default="serial",
+                   help="where the points run: this process, a local process pool, or Dask "
+                   "distributed (a LocalCluster unless --scheduler; default serial)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes for process and dask (default: the CPU count)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="connect to a running Dask scheduler (implies --executor dask)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="run again the points stored as failures")
+    p.add_argument("--force", action="store_true",
+                   help="write into DIR even if it holds results files no sweep wrote")
+    p.add_argument("--dry-run", action="store_true",
+                   help="validate the config, print the points to run, run nothing")
+    p.add_argument("--list-parameters", action="store_true",
+                   help="print every parameter's dotted name, unit and default, and exit")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def run_sweep(args) -> int:
+    from .sweep import PARAMETERS, SweepStore, expand_points, load_config
+    from .sweep import run_sweep as sweep
+
+    if args.list_parameters:
+        _print_parameters(PARAMETERS)
+        return 0
+    if not args.config:
+        raise ValueError("CONFIG: a sweep config TOML file is required")
+    executor = "dask" if args.scheduler and args.executor == "serial" else args.executor
+    config = load_config(args.config)
+    if args.dry_run:
+        tasks = expand_points(config)
+        stored = SweepStore(args.out).status() if args.out else {}
+        todo = sum(t.point_id not in stored for t in tasks)
+        print(f"{args.config}: {len(config.objects)} objects x "
+              f"{config.n_points // len(config.objects)} parameter points = "
+              f"{config.n_points} points; varied: {', '.join(config.varied) or 'nothing'}; "
+              f"{todo} to run")
+        return 0
+    if not args.out:
+        raise ValueError("--out: the sweep folder is required")
+    summary = sweep(config, args.out, executor=executor, workers=args.workers,
+                    scheduler=args.scheduler, progress=not args.quiet,
+                    retry_failed=args.retry_failed, force=args.force)
+    if not args.quiet:
+        print(f"{summary.out}: {summary.done} points done and {summary.failed} failed in "
+              f"{summary.seconds:.1f} s, {summary.skipped} already stored; "
+              f"results.csv has {summary.rows} rows, failures.csv {summary.failures}")
+    if summary.interrupted:
+        print(f"interrupted: run the same command again to resume ({summary.out})",
+              file=sys.stderr)
+        return 130
+    return 0
+
+
+def _print_parameters(parameters) -> None:
+    print(f"{'parameter':<30} {'unit':<8} description (lengths in the config's units)")
+    for name, p in parameters.items():
+        unit = {"length": "units", "area": "units^2"}.get(p.unit, p.unit)
+        print(f"{name:<30} {unit:<8} {p.description}")
+
+
 def add_simulate(sub) -> None:
     p = sub.add_parser(
         "simulate",
@@ -255,6 +328,7 @@ COMMANDS = {
     "objects": (add_objects, run_objects),
     "plan": (add_plan, run_plan),
     "simulate": (add_simulate, run_simulate),
+    "sweep": (add_sweep, run_sweep),
 }
 
 
