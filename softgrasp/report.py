@@ -5,6 +5,11 @@ repository: top-level ``units`` and ``segments``; each segment has ``id``, ``typ
 ``center`` [3], ``axes`` [3][3] (rows are unit vectors), ``semi_axes`` [3] (null where
 undefined, e.g. a cylinder's generatrix), ``area``, ``fit_error``, ``face_count``. More
 fields may be added; none of these is renamed.
+
+For a point cloud the regions are sets of points: each segment's ``face_count`` is null
+and ``point_count`` gives its points, ``visible_fraction`` how much of an ellipsoid's or
+cylinder's surface its points cover (null for other types), and ``mesh`` describes the
+cloud (``kind: "point_cloud"``, the points and every cleaning step).
 """
 
 from __future__ import annotations
@@ -56,7 +61,7 @@ def segment_to_dict(seg: Segment, metres_per_unit: float) -> dict:
         "fit_error": _num(seg.fit_error * k * k),
         "rms_error": _num(math.sqrt(max(seg.fit_error, 0.0)) * k),
         "plane_error": _num(seg.plane_error * k * k),
-        "face_count": int(seg.face_count),
+        "face_count": int(seg.face_count) if seg.element == "face" else None,
         "extent": _list(seg.extent, k),
         "length": cylinder_length,
         "tip_curvatures": _list(seg.tip_curvatures, 1.0 / k),
@@ -89,8 +94,24 @@ def segmentation_to_dict(result: Segmentation) -> dict:
             "flat_tol": p.flat_tol,
             "rank_tol": p.rank_tol,
         },
-        "segments": [segment_to_dict(seg, s) for seg in result.segments],
+        "segments": [_with_cloud_fields(segment_to_dict(seg, s), seg, loaded)
+                     for seg in result.segments],
     }
+
+
+def _with_cloud_fields(data: dict, seg: Segment, loaded) -> dict:
+    """A cloud segment's point count and visible fraction (after ``face_count``)."""
+    if seg.element != "point":
+        return data
+    from .pointcloud import segment_coverage
+
+    out = {}
+    for key, value in data.items():
+        out[key] = value
+        if key == "face_count":
+            out["point_count"] = int(seg.face_count)
+            out["visible_fraction"] = segment_coverage(seg, loaded.points[seg.faces])
+    return out
 
 
 def write_json(data: dict, path: str, overwrite: bool = False) -> None:

@@ -26,7 +26,7 @@ import trimesh
 
 from . import _kernels
 from ._validation import positive_finite_float
-from .mesh import LoadedMesh, load_mesh
+from .mesh import LoadedMesh
 from .moments import triangle_moments
 from .quadric import (
     ELLIPSOID,
@@ -124,6 +124,9 @@ class Segment:
     extent : (3,) array
         Length of the region along each axis, m (for a cylinder the last entry is the
         length l between its end faces).
+    element : str
+        ``"face"`` for a mesh; ``"point"`` for a point cloud, whose regions are sets of
+        points: ``faces`` then holds point indices and ``face_count`` the point count.
     """
 
     id: int
@@ -139,6 +142,7 @@ class Segment:
     faces: np.ndarray
     coefficients: np.ndarray
     extent: np.ndarray
+    element: str = "face"
 
     @property
     def is_graspable_type(self) -> bool:
@@ -419,16 +423,20 @@ def decompose(
     params: DecompositionParams | None = None,
     progress: bool = False,
 ) -> Segmentation:
-    """Decompose a mesh into quadric regions.
+    """Decompose a mesh or a point cloud into quadric regions.
 
     Parameters
     ----------
-    source : path, built-in object name, trimesh.Trimesh or LoadedMesh
+    source : path, built-in object name, trimesh.Trimesh, LoadedMesh or a point cloud
+        A point cloud is a cloud file, an (n, 3) array or a
+        :class:`softgrasp.pointcloud.LoadedCloud` (see
+        :func:`softgrasp.pointcloud.load_surface`); its elements are points, not faces.
     units : {'m', 'cm', 'mm'}, optional
         Units of the input (see :func:`softgrasp.mesh.load_mesh`).
     threshold : float, optional
         Largest fit error of a merge, as a mean squared distance in the input's units
-        squared; overrides ``params.threshold``.
+        squared; overrides ``params.threshold``. For a cloud the default is at least
+        ``(2 σ)²`` with σ its estimated noise (a region's error is never below σ²).
     params : DecompositionParams, optional
     progress : bool
         Show a progress bar while clustering.
@@ -437,23 +445,52 @@ def decompose(
     -------
     Segmentation
     """
-    loaded = source if isinstance(source, LoadedMesh) else load_mesh(source, units)
+    loaded = _load_surface(source, units)
     params = params or DecompositionParams()
     if threshold is not None:
         threshold = positive_finite_float("threshold", threshold)
         params = dataclasses.replace(params, threshold=threshold)
-    mesh = loaded.mesh
+    cloud = _is_cloud(loaded)
+    vertices = loaded.points if cloud else loaded.mesh.vertices
     if params.threshold is None:
-        half_diagonal = 0.5 * float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
+        half_diagonal = 0.5 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
         t = (DEFAULT_RELATIVE_THRESHOLD * half_diagonal) ** 2
+        if cloud:
+            t = max(t, loaded.threshold_floor)
     else:
         t = params.threshold * loaded.scale**2
-    tree = build_merge_tree(mesh_graph(mesh), t, params, progress=progress)
+    if cloud:
+        from .pointcloud import cloud_graph
+
+        graph = cloud_graph(loaded)
+    else:
+        graph = mesh_graph(loaded.mesh)
+    tree = build_merge_tree(graph, t, params, progress=progress)
     return _segments_from_tree(loaded, tree, t, params)
 
 
-def _segments_from_tree(loaded, tree: MergeTree, threshold: float, params) -> Segmentation:
+def _load_surface(source, units):
+    if isinstance(source, LoadedMesh) or _is_cloud(source):
+        return source
+    from .pointcloud import load_surface  # a cloud file or array, else load_mesh
+
+    return load_surface(source, units)
+
+
+def _is_cloud(loaded) -> bool:
+    """Whether the elements are points (a softgrasp.pointcloud.LoadedCloud), not faces."""
+    return getattr(loaded, "element", "face") == "point"
+
+
+def _element_points(loaded, elements: np.ndarray) -> np.ndarray:
+    """The points of a region: its faces' vertices on a mesh, its points on a cloud."""
+    if _is_cloud(loaded):
+        return loaded.points[elements]
     mesh = loaded.mesh
+    return mesh.vertices[np.unique(mesh.faces[elements])]
+
+
+def _segments_from_tree(loaded, tree: MergeTree, threshold: float, params) -> Segmentation:
     roots = tree.face_roots(tree.n_merges_at(threshold))
     uniq, inverse = np.unique(roots, return_inverse=True)
     areas = tree.node_area[uniq] * tree.scale**2
@@ -466,11 +503,11 @@ def _segments_from_tree(loaded, tree: MergeTree, threshold: float, params) -> Se
     segments = []
     for sid, node in enumerate(uniq[order]):
         faces = faces_by_label[bounds[sid] : bounds[sid + 1]]
-        segments.append(_fit_segment(sid, node, faces, mesh, tree, params))
+        segments.append(_fit_segment(sid, node, faces, loaded, tree, params))
     return Segmentation(loaded, segments, labels, threshold, params, tree)
 
 
-def _fit_segment(sid, node, faces, mesh, tree: MergeTree, params) -> Segment:
+def _fit_segment(sid, node, faces, loaded, tree: MergeTree, params) -> Segment:
     s = tree.scale
     kind, err, plane_err, a_local = fit_moments(
         tree.node_M[node], tree.node_V[node], tree.node_area[node], params.rank_tol
@@ -478,7 +515,7 @@ def _fit_segment(sid, node, faces, mesh, tree: MergeTree, params) -> Segment:
     # a_local is in normalised coordinates about the node centroid: x = c_world + s·y.
     c_world = tree.origin + s * tree.node_centroid[node]
     coefficients = transform_coefficients(a_local, c_world, s)
-    points = mesh.vertices[np.unique(mesh.faces[faces])]
+    points = _element_points(loaded, faces)
     if kind == PLANE or plane_err <= params.plane_ratio * err:
         shape = _plane_shape(points)
     else:
@@ -504,6 +541,7 @@ def _fit_segment(sid, node, faces, mesh, tree: MergeTree, params) -> Segment:
         faces=faces,
         coefficients=coefficients,
         extent=extent,
+        element="point" if _is_cloud(loaded) else "face",
     )
 
 
