@@ -28,9 +28,11 @@ Each result carries ``predicted``, ``simulated`` and ``ratio = simulated / predi
 
 Two kinds of collision piece (``pieces``): ``"mesh"`` (default) collides each pad with the
 convex hull of the object's vertices under it (the first touch of a flat pad is on that
-hull), so MuJoCo's contact point is where the rigid mesh first touches the pad;
-``"probe"`` puts a sphere tangent to the pad at the planned contact point (the Winkler
-centre of pressure), which checks the quality model alone. MuJoCo takes ``en`` as an
+hull), so MuJoCo's contact point is where the rigid mesh first touches the pad (where
+that touch is a line or a face, a faceted cylinder, one contact point would land anywhere
+on it, and the pad gets a probe instead: ``details["pieces_used"]``); ``"probe"`` puts a
+sphere tangent to the pad at the planned contact point (the Winkler centre of pressure),
+which checks the quality model alone. MuJoCo takes ``en`` as an
 input: nothing here checks the eccentricity itself.
 """
 
@@ -54,6 +56,11 @@ __all__ = ["TESTS", "PlanFieldError", "SimulationReport", "SlipTest", "grasp_fro
 
 TESTS = ("grip", "torsion", "worst")
 GRIP_FACTORS = (0.9, 1.1)
+# Vertices within this fraction of the press depth of the first touch touch with it (MuJoCo's
+# stiff contacts penetrate about 0.1-0.2 mm); spread over more than this fraction of the
+# pad's smaller side, they make a line or face touch.
+TOUCH_TOLERANCE = 0.05
+LINE_TOUCH = 0.25
 
 
 class PlanFieldError(ValueError):
@@ -280,9 +287,11 @@ def _mesh_piece(vertices: np.ndarray, position, closing, across, approach, width
                 outward: float, band: float):
     """Vertices under a pad's footprint within ``band`` of its first touch, and the touch.
 
-    ``outward`` is +1 for the pad on the ``+closing`` side. Returns ``(piece, touch)``
-    with ``touch`` the pad face's coordinate along ``closing``; ``piece`` is None when
-    no solid piece of at least four non-coplanar points lies under the pad.
+    ``outward`` is +1 for the pad on the ``+closing`` side. Returns ``(piece, touch,
+    reason)`` with ``touch`` the pad face's coordinate along ``closing``; ``piece`` is
+    None, with the ``reason``, when no solid piece of at least four non-coplanar points
+    lies under the pad, or when the mesh first touches the pad along a line or a face
+    (a faceted cylinder): MuJoCo's one contact point would then land anywhere on it.
     """
     from scipy.spatial import ConvexHull, QhullError
 
@@ -290,8 +299,13 @@ def _mesh_piece(vertices: np.ndarray, position, closing, across, approach, width
     inside = (np.abs(rel @ across) <= 0.5 * width) & (np.abs(rel @ approach) <= 0.5 * height)
     along = outward * (rel[inside] @ closing)
     if along.size == 0:
-        return None, None
+        return None, None, "no mesh vertex under the pad"
     top = float(along.max())
+    touching = vertices[inside][along >= top - TOUCH_TOLERANCE * band]
+    spread = float(np.max(np.linalg.norm(touching - touching[0], axis=1)))
+    if spread > LINE_TOUCH * min(width, height):
+        return None, float(position @ closing + outward * top), (
+            f"the mesh touches the pad along a line or face {spread * 1e3:.1f} mm long")
     for widen in (1, 2, 4, 8):
         chosen = vertices[inside][along >= top - widen * band]
         if len(chosen) >= 4:
@@ -299,8 +313,8 @@ def _mesh_piece(vertices: np.ndarray, position, closing, across, approach, width
                 hull = ConvexHull(chosen)
             except QhullError:
                 continue
-            return chosen[hull.vertices], float(position @ closing + outward * top)
-    return None, float(position @ closing + outward * top)
+            return chosen[hull.vertices], float(position @ closing + outward * top), ""
+    return None, float(position @ closing + outward * top), "no solid piece under the pad"
 
 
 @dataclass(frozen=True)
@@ -318,6 +332,7 @@ class PlannedGrasp:
     source: str
     units: str
     notes: tuple
+    pieces_used: tuple = ("probe", "probe")
 
 
 def grasp_from_plan(plan, rank: int, pieces: str = "mesh", mesh=None) -> PlannedGrasp:
@@ -391,7 +406,7 @@ def grasp_from_plan(plan, rank: int, pieces: str = "mesh", mesh=None) -> Planned
                              f"object.center_of_mass; the file has changed")
     inertia = _inertia(loaded, mass, com)
 
-    pads, contacts, notes = [], [], []
+    pads, contacts, notes, pieces_used = [], [], [], []
     curvatures = np.asarray(candidate.get("curvatures") or [0.0, 0.0], dtype=float) / k
     probe_radius = float(np.clip(1.0 / max(float(np.max(curvatures)), 1e-9), 1e-3, 0.1))
     for i, contact in enumerate(contacts_data, start=1):
@@ -403,14 +418,16 @@ def grasp_from_plan(plan, rank: int, pieces: str = "mesh", mesh=None) -> Planned
         outward = 1.0 if i == 1 else -1.0
         piece = None
         touch = float(point @ closing)
+        used = "probe"
         if pieces == "mesh":
-            piece, mesh_touch = _mesh_piece(vertices, position, closing, across, approach,
-                                            width, height, outward, press)
+            piece, mesh_touch, reason = _mesh_piece(vertices, position, closing, across,
+                                                    approach, width, height, outward, press)
             if piece is None:
-                notes.append(f"pad {i}: no solid mesh piece under the pad; a probe sphere "
-                             f"at the planned contact point is used instead")
+                notes.append(f"pad {i}: {reason}; a probe sphere at the planned contact "
+                             f"point is used instead")
             else:
-                touch = mesh_touch
+                touch, used = mesh_touch, "mesh"
+        pieces_used.append(used)
         face = position + (touch - position @ closing) * closing
         pads.append(PadSpec(face, normal, across, width, height, thickness, mu, en, point,
                             piece, probe_radius))
@@ -419,7 +436,7 @@ def grasp_from_plan(plan, rank: int, pieces: str = "mesh", mesh=None) -> Planned
                        label=f"{os.path.basename(str(data.get('source', 'plan')))}_rank{rank}")
     return PlannedGrasp(scene, tuple(contacts), min_grip, epsilon, tol, iterations, int(rank),
                         int(candidate.get("index", -1)), str(data.get("source")), units,
-                        tuple(notes))
+                        tuple(notes), tuple(pieces_used))
 
 
 # --------------------------------------------------------------------------------------
@@ -488,7 +505,7 @@ def _geometry(ramp, grasp: PlannedGrasp, wrench, objective: str, total: float | 
     ``total / (least total normal force resisting it)``, else the least larger pad force.
     """
     points, normals = ramp.contact_points, ramp.contact_normals
-    out = {"contacts_per_pad": ramp.contacts,
+    out = {"contacts_per_pad": ramp.contacts, "pieces_used": list(grasp.pieces_used),
            "mujoco_contact_points_m": points,
            "contact_offset_m": np.linalg.norm(points - np.array(
                [c.position for c in grasp.contacts]), axis=1),
