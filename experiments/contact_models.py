@@ -1,0 +1,139 @@
+"""Study 1: does the contact model change which grasp is best?
+
+Models, all evaluated on the same pressed patches of every `ok` candidate:
+  ours      epsilon            soft contact, e_n from the Winkler stress distribution
+  area      epsilon_ciocarlie  soft contact, e_n = 8/15 sqrt(A/pi) (ref. [16], area only)
+  linear    epsilon_fc         ours with the cone linearized by 20 edges (GraspIt!)
+  point     epsilon_point      hard point contacts
+For every object, press depth and friction (experiments/contact_models.toml) the distinct
+grasps (finger swaps counted once) are ranked by each model and compared with ours:
+Kendall's tau-b, top-1 agreement, and the epsilon lost by taking the other model's best.
+
+Run:  .venv/bin/python experiments/contact_models.py [--executor process --workers 2]
+Writes figures/contact_models.png and figures/contact_models_summary.csv; the sweep
+itself goes to figures/sweeps/contact_models/ (resumable).
+"""
+
+import argparse
+import csv
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from softgrasp.sweep import run_sweep
+from softgrasp.sweep.analysis import distinct_grasps, groups, ranking_agreement, read_table
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+FIGURES = os.path.join(HERE, "..", "figures")
+MODELS = {"area": "epsilon_ciocarlie", "linear": "epsilon_fc", "point": "epsilon_point"}
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--config", default=os.path.join(HERE, "contact_models.toml"))
+parser.add_argument("--out", default=os.path.join(FIGURES, "sweeps", "contact_models"))
+parser.add_argument("--executor", default="serial")
+parser.add_argument("--workers", type=int, default=None)
+parser.add_argument("--prefix", default="contact_models", help="figure/CSV name prefix")
+args = parser.parse_args()
+
+# --- 1. The sweep (skips every point already stored) ---------------------------------------
+run_sweep(args.config, args.out, executor=args.executor, workers=args.workers)
+table = read_table(os.path.join(args.out, "results.csv"))
+ok = np.flatnonzero(table["status"] == "ok")
+
+# --- 2. Rank the distinct grasps of every (object, depth, mu) by each model ----------------
+summary = []
+for (obj, depth, mu), rows in groups({k: table[k][ok] for k in table},
+                                     ["object", "gripper.press_depth", "gripper.mu"]):
+    rows = distinct_grasps(table, ok[rows])
+    ours = table["epsilon"][rows]
+    entry = {"object": obj, "press_depth_mm": depth, "mu": mu, "grasps": len(rows),
+             "best_epsilon": float(np.max(ours)) if len(rows) else np.nan}
+    for model, column in MODELS.items():
+        agreement = ranking_agreement(ours, table[column][rows])
+        entry[f"tau_{model}"] = agreement["tau"]
+        entry[f"top1_{model}"] = agreement["top1"]
+        entry[f"swapped_{model}"] = agreement["swapped"]
+        # Pairs ordered oppositely by more than 1 % of the best value in both scores.
+        entry[f"swapped_1pct_{model}"] = ranking_agreement(ours, table[column][rows],
+                                                           tie_tol=1e-2)["swapped"]
+        entry[f"best_loss_{model}"] = agreement["best_loss"]
+    ratio = ours / table["epsilon_ciocarlie"][rows]
+    entry["ratio_min"], entry["ratio_max"] = (float(ratio.min()), float(ratio.max())) \
+        if len(rows) else (np.nan, np.nan)
+    summary.append(entry)
+
+with open(os.path.join(FIGURES, f"{args.prefix}_summary.csv"), "w", newline="") as fh:
+    writer = csv.DictWriter(fh, fieldnames=list(summary[0]))
+    writer.writeheader()
+    writer.writerows(summary)
+
+# --- 3. Print how often and how much the ranking changes ----------------------------------
+ranked = [s for s in summary if s["grasps"] >= 2]
+print(f"{len(summary)} (object, depth, mu) groups, {len(ranked)} with >= 2 distinct grasps")
+for model in MODELS:
+    taus = np.array([s[f"tau_{model}"] for s in ranked])
+    top1 = np.array([s[f"top1_{model}"] for s in ranked])
+    loss = np.array([s[f"best_loss_{model}"] for s in ranked])
+    defined = np.isfinite(taus)
+    if not defined.any():
+        print(f"{model:>6}: no ranking at all (the score is constant in every group: "
+              f"{MODELS[model]} = {np.unique(table[MODELS[model]][ok])[:3]})")
+        continue
+    print(f"{model:>6}: Kendall tau median {np.median(taus[defined]):.3f}, min "
+          f"{np.min(taus[defined]):.3f}; tau < 1 in {np.sum(taus[defined] < 1)} of "
+          f"{defined.sum()} groups; top-1 agrees in {np.nansum(top1):.0f} of "
+          f"{np.isfinite(top1).sum()}; worst epsilon lost by its best "
+          f"{100 * np.nanmax(loss):.2f} %; pairs swapped "
+          f"{sum(s[f'swapped_{model}'] for s in ranked)}, by more than 1 % "
+          f"{sum(s[f'swapped_1pct_{model}'] for s in ranked)} (of "
+          f"{sum(s['grasps'] * (s['grasps'] - 1) // 2 for s in ranked)} pairs)")
+for s in ranked:
+    if s["top1_area"] == 0 or s["tau_area"] < 0.95:
+        print(f"  area model departs: {s['object']} depth {s['press_depth_mm']} mm "
+              f"mu {s['mu']}: tau {s['tau_area']:.3f}, top-1 "
+              f"{'same' if s['top1_area'] == 1 else 'differs'}, best loses "
+              f"{100 * s['best_loss_area']:.2f} %, {s['swapped_area']} pairs swapped")
+
+# --- 4. Figure: values, ratios, and tau per object and depth ------------------------------
+objects = list(dict.fromkeys(table["object"][ok]))
+fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+distinct = distinct_grasps(table, ok)
+surfaces = table["surface"][distinct]
+for surface, marker in (("ellipsoid", "o"), ("elliptic_cylinder", "s")):
+    pick = distinct[surfaces == surface]
+    axes[0].scatter(table["epsilon_ciocarlie"][pick], table["epsilon"][pick], s=10,
+                    marker=marker, alpha=0.6, label=surface.replace("_", " "))
+top = np.nanmax(table["epsilon"][distinct]) * 1.05
+axes[0].plot([0, top], [0, top], "k--", lw=0.8, label="equal")
+axes[0].set(xlabel="epsilon, area-only e_n [16]", ylabel="epsilon, stress-distribution e_n",
+            title="every distinct ok grasp")
+axes[0].legend(fontsize=8)
+
+en_ratio = np.concatenate([table[f"contacts.{i}.en"][distinct]
+                           / table[f"contacts.{i}.en_ciocarlie"][distinct] for i in (0, 1)])
+both = np.concatenate([surfaces, surfaces])
+axes[1].hist([en_ratio[both == "ellipsoid"], en_ratio[both == "elliptic_cylinder"]], bins=30,
+             stacked=True, label=["ellipsoid", "elliptic cylinder"])
+axes[1].set(xlabel="e_n / (8/15 sqrt(A/pi)) per pad", ylabel="pads",
+            title="how much the area-only e_n under-estimates")
+axes[1].legend(fontsize=8)
+
+depths = sorted({s["press_depth_mm"] for s in summary})
+width = 0.8 / len(depths)
+for j, depth in enumerate(depths):
+    taus = [min((s["tau_area"] for s in summary if s["object"] == o
+                 and s["press_depth_mm"] == depth and np.isfinite(s["tau_area"])),
+                default=np.nan) for o in objects]
+    axes[2].bar(np.arange(len(objects)) + j * width, taus, width, label=f"{depth:g} mm")
+axes[2].set_xticks(np.arange(len(objects)) + 0.4 - width / 2, objects, rotation=30,
+                   ha="right", fontsize=8)
+axes[2].set(ylabel="Kendall tau (lowest over mu)", ylim=(min(0.0, axes[2].get_ylim()[0]), 1.05),
+            title="ours vs area-only ranking, by press depth")
+axes[2].legend(fontsize=8, title="press depth", loc="lower left")
+fig.tight_layout()
+fig.savefig(os.path.join(FIGURES, f"{args.prefix}.png"), dpi=130)
+print(f"wrote figures/{args.prefix}.png and figures/{args.prefix}_summary.csv")

@@ -1,0 +1,124 @@
+"""Study 2: the decomposition threshold: regions, fit error, and how stable the best grasps are.
+
+For every object and threshold (experiments/decomposition_threshold.toml): the number of
+regions (all, and ellipsoids plus elliptic cylinders), the area-weighted mean fit error,
+and the best grasp. Stability: the best distinct grasp at each threshold is compared with
+the best at the reference threshold (the grid value nearest the object's default,
+(0.005 half-diagonal)^2): the distance between their grasp centres and whether they
+approach along the same line; and how many of the reference's top 3 grasps are still
+among the top 3 (same centre within 3 mm, approach within 10 degrees).
+
+Run:  .venv/bin/python experiments/decomposition_threshold.py [--executor process --workers 2]
+Writes figures/decomposition_threshold.png and figures/decomposition_threshold_summary.csv.
+"""
+
+import argparse
+import csv
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from softgrasp.mesh import load_mesh
+from softgrasp.segmentation import DEFAULT_RELATIVE_THRESHOLD
+from softgrasp.sweep import run_sweep
+from softgrasp.sweep.analysis import distinct_grasps, groups, read_table
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+FIGURES = os.path.join(HERE, "..", "figures")
+SAME_CENTRE_MM, SAME_APPROACH_DEG, TOP = 3.0, 10.0, 3
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--config", default=os.path.join(HERE, "decomposition_threshold.toml"))
+parser.add_argument("--out", default=os.path.join(FIGURES, "sweeps", "decomposition_threshold"))
+parser.add_argument("--executor", default="serial")
+parser.add_argument("--workers", type=int, default=None)
+parser.add_argument("--prefix", default="decomposition_threshold")
+args = parser.parse_args()
+
+# --- 1. The sweep ---------------------------------------------------------------------------
+run_sweep(args.config, args.out, executor=args.executor, workers=args.workers)
+points = read_table(os.path.join(args.out, "points.csv"))
+table = read_table(os.path.join(args.out, "results.csv"))
+
+
+def top_grasps(object_name, threshold, k=TOP):
+    """Centres (k, 3), approach lines (k, 3) and epsilons of the k best distinct grasps."""
+    rows = np.flatnonzero((table["object"] == object_name)
+                          & (table["decomposition.threshold"] == threshold))
+    rows = distinct_grasps(table, rows[np.argsort(table["rank"][rows])])[:k]
+    centres = np.stack([table[f"position.{i}"][rows] for i in range(3)], axis=1)
+    approach = np.stack([table[f"approach.{i}"][rows] for i in range(3)], axis=1)
+    return centres, approach, table["epsilon"][rows]
+
+
+def same_grasp(c1, a1, c2, a2):
+    angle = np.degrees(np.arccos(np.clip(abs(a1 @ a2), 0, 1)))
+    return np.linalg.norm(c1 - c2) <= SAME_CENTRE_MM and angle <= SAME_APPROACH_DEG
+
+
+# --- 2. Per object: regions, errors, best grasps against the reference threshold ------------
+summary = []
+for (obj,), rows in groups(points, ["object"]):
+    rows = rows[np.argsort(points["decomposition.threshold"][rows])]
+    thresholds = points["decomposition.threshold"][rows]
+    # The object's default threshold, from its size (as softgrasp.segmentation does).
+    vertices = load_mesh(obj).mesh.vertices * 1000.0
+    half_diagonal = 0.5 * np.linalg.norm(np.ptp(vertices, axis=0))
+    default = (DEFAULT_RELATIVE_THRESHOLD * half_diagonal) ** 2
+    reference = thresholds[np.argmin(np.abs(np.log(thresholds / default)))]
+    ref_c, ref_a, _ = top_grasps(obj, reference)
+    for i, t in zip(rows, thresholds, strict=True):
+        c, a, eps = top_grasps(obj, t)
+        entry = {"object": obj, "threshold_mm2": t, "rms_mm": np.sqrt(t),
+                 "default_threshold_mm2": default, "reference": t == reference,
+                 "regions": points["regions"][i],
+                 "graspable_regions": points["graspable_regions"][i],
+                 "fit_error_mean_mm2": points["fit_error_mean"][i],
+                 "ok": points["n_ok"][i], "best_epsilon": eps[0] if len(eps) else np.nan,
+                 "best_shift_mm": np.nan, "best_same_approach": np.nan, "top3_kept": np.nan}
+        if len(eps) and len(ref_c):
+            entry["best_shift_mm"] = float(np.linalg.norm(c[0] - ref_c[0]))
+            entry["best_same_approach"] = float(abs(a[0] @ ref_a[0]) > np.cos(
+                np.radians(SAME_APPROACH_DEG)))
+            entry["top3_kept"] = sum(
+                any(same_grasp(rc, ra, cc, ca) for cc, ca in zip(c, a, strict=True))
+                for rc, ra in zip(ref_c, ref_a, strict=True))
+        summary.append(entry)
+
+with open(os.path.join(FIGURES, f"{args.prefix}_summary.csv"), "w", newline="") as fh:
+    writer = csv.DictWriter(fh, fieldnames=list(summary[0]))
+    writer.writeheader()
+    writer.writerows(summary)
+
+for s in summary:
+    mark = " (ref)" if s["reference"] else "      "
+    print(f"{s['object']:<17} t {s['threshold_mm2']:>6.3g} mm^2{mark}"
+          f" regions {s['regions']:>4.0f} graspable {s['graspable_regions']:>3.0f} "
+          f"fit {s['fit_error_mean_mm2']:.3g} mm^2 ok {s['ok']:>3.0f} "
+          f"best eps {s['best_epsilon']:.4f} shift {s['best_shift_mm']:.1f} mm "
+          f"top-3 kept {s['top3_kept']}")
+
+# --- 3. Figure --------------------------------------------------------------------------------
+objects = list(dict.fromkeys(s["object"] for s in summary))
+fig, axes = plt.subplots(1, 4, figsize=(19, 4.4))
+for obj in objects:
+    mine = [s for s in summary if s["object"] == obj]
+    t = [s["threshold_mm2"] for s in mine]
+    axes[0].loglog(t, [s["regions"] for s in mine], "o-", label=obj)
+    axes[1].loglog(t, [s["fit_error_mean_mm2"] for s in mine], "o-")
+    axes[2].semilogx(t, [s["best_epsilon"] for s in mine], "o-")
+    axes[3].semilogx(t, [s["top3_kept"] for s in mine], "o-")
+axes[0].set(xlabel="threshold (mm²)", ylabel="regions", title="regions")
+axes[1].set(xlabel="threshold (mm²)", ylabel="area-weighted mean fit error (mm²)",
+            title="fit error")
+axes[2].set(xlabel="threshold (mm²)", ylabel="best epsilon", title="best grasp quality")
+axes[3].set(xlabel="threshold (mm²)", ylabel=f"of the reference top {TOP}",
+            title=f"reference top-{TOP} grasps still in the top {TOP}", ylim=(-0.2, TOP + 0.2))
+axes[0].legend(fontsize=7)
+fig.tight_layout()
+fig.savefig(os.path.join(FIGURES, f"{args.prefix}.png"), dpi=130)
+print(f"wrote figures/{args.prefix}.png and figures/{args.prefix}_summary.csv")
