@@ -31,6 +31,7 @@ from softgrasp.simulate import (  # noqa: E402
     simulate_plan,
 )
 from softgrasp.simulate.plan_check import PlannedGrasp  # noqa: E402
+from tests.conftest import cylinder_mesh  # noqa: E402
 
 G = 9.80665
 RADIUS, MU, EN, MASS, SQUEEZE = 0.03, 0.5, 0.005, 0.1, 5.0
@@ -210,3 +211,18 @@ def test_bad_input_is_an_error_that_names_it(ball_plan, tmp_path, capsys):
     data["source"] = str(tmp_path / "gone.stl")
     with pytest.raises(PlanFieldError, match="source"):
         simulate_plan(data, 1)
+
+
+def test_a_line_touch_gets_a_probe_and_a_point_touch_a_mesh_piece():
+    from softgrasp.simulate.plan_check import _mesh_piece
+
+    cylinder = cylinder_mesh((0.02, 0.02), 0.08, sections=48)
+    ball = trimesh.creation.icosphere(subdivisions=3, radius=0.02)
+    axes = dict(position=np.zeros(3), closing=np.array([1.0, 0.0, 0.0]),
+                across=np.array([0.0, 1.0, 0.0]), approach=np.array([0.0, 0.0, 1.0]),
+                width=0.022, height=0.038, outward=1.0, band=0.002)
+    piece, touch, reason = _mesh_piece(cylinder.vertices, **{**axes, "height": 0.1})
+    assert piece is None and "line or face" in reason and touch == pytest.approx(0.02)
+    piece, touch, reason = _mesh_piece(ball.vertices, **axes)
+    assert piece is not None and len(piece) >= 4 and reason == ""
+    assert touch == pytest.approx(np.max(ball.vertices[:, 0]))
