@@ -32,7 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CollisionReport", "MeshCollider", "check_gripper", "quadric_distance"]
+__all__ = ["CollisionReport", "MeshCollider", "PointCollider", "check_gripper",
+           "quadric_distance"]
 
 _MAX_CONTACTS = 1_000_000
 
@@ -86,6 +87,46 @@ class MeshCollider:
         fcl.collide(self._object, box, request, result)
         # With the mesh first, b1 is its triangle index (b2 the box's, -1).
         return np.unique(np.fromiter((c.b1 for c in result.contacts), dtype=np.int64))
+
+
+class PointCollider:
+    """A point cloud (metres) prepared once for many box queries: the collider of a cloud
+    planned on without a reconstructed mesh. Its elements are points, so everything
+    :func:`check_gripper` says of faces holds of points (a point counts when it lies in the
+    closed box).
+
+    Parameters
+    ----------
+    points : (n, 3) array_like
+    """
+
+    def __init__(self, points):
+        from scipy.spatial import cKDTree
+
+        self.points = np.asarray(points, dtype=np.float64)
+        self.n_faces = len(self.points)
+        self._tree = cKDTree(self.points)
+
+    def faces_in_box(self, extents, transform, limit: int = _MAX_CONTACTS) -> np.ndarray:
+        """Sorted indices of the points inside a box (same arguments as
+        :meth:`MeshCollider.faces_in_box`)."""
+        extents = np.asarray(extents, dtype=float)
+        transform = np.asarray(transform, dtype=float)
+        centre, rotation = transform[:3, 3], transform[:3, :3]
+        near = np.asarray(self._tree.query_ball_point(centre, 0.5 * np.linalg.norm(extents)),
+                          dtype=np.int64)
+        if not len(near):
+            return near
+        local = (self.points[near] - centre) @ rotation
+        inside = np.all(np.abs(local) <= 0.5 * extents * (1 + 1e-12), axis=1)
+        return np.sort(near[inside])[:int(limit)]
+
+
+def _element_corners(elements, indices) -> np.ndarray:
+    """(n, k, 3) corners of faces of a mesh, or (n, 1, 3) points of an (N, 3) array."""
+    if hasattr(elements, "faces"):
+        return np.asarray(elements.vertices)[np.asarray(elements.faces)[indices]]
+    return np.asarray(elements)[indices][:, None, :]
 
 
 @dataclass(frozen=True)
@@ -142,8 +183,9 @@ def check_gripper(collider: MeshCollider, boxes, target_faces, seam_tolerance: f
     surface : (10,) array_like or object with ``coefficients``, optional
         The target's quadric (metres); with ``mesh``, faces of other regions that lie
         within ``seam_tolerance`` of it count as the target for the pads.
-    mesh : trimesh.Trimesh, optional
-        The mesh the collider was built from (for the vertices of those faces).
+    mesh : trimesh.Trimesh or (n, 3) array, optional
+        The mesh the collider was built from (for the vertices of those faces), or the
+        points of a :class:`PointCollider`.
 
     Returns
     -------
@@ -167,8 +209,9 @@ def check_gripper(collider: MeshCollider, boxes, target_faces, seam_tolerance: f
             inner = collider.faces_in_box(extents, transform)
             other = inner[~target[inner]]
             if len(other) and surface is not None and mesh is not None and seam_tolerance > 0:
-                corners = np.asarray(mesh.vertices)[np.asarray(mesh.faces)[other]]
-                distance = quadric_distance(surface, corners.reshape(-1, 3)).reshape(-1, 3)
+                corners = _element_corners(mesh, other)
+                distance = quadric_distance(surface, corners.reshape(-1, 3)).reshape(
+                    corners.shape[:2])
                 other = other[distance.max(axis=1) > seam_tolerance]
             hits[name] = other
         else:

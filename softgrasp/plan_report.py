@@ -72,6 +72,7 @@ def _contact_dict(contact, k: float) -> dict:
         "en_ciocarlie": _num(contact.en_ciocarlie * k),
         "clipped": bool(contact.clipped),
         "slide_offset": _num(contact.patch.slide_offset * k),
+        "seen_fraction": None if contact.seen_fraction is None else _num(contact.seen_fraction),
         "quadric": {
             "model": q.model,
             "area": _num(q.area * k * k),
@@ -90,7 +91,8 @@ def _planned_contacts(candidate: Candidate, result: PlanResult, k: float) -> lis
         out.append({
             "point": _vector(pad.center, k), "normal": _vector(pad.normal),
             "in_contact": None, "area": None, "semi_axes": None, "en": None,
-            "en_ciocarlie": None, "clipped": None, "slide_offset": None, "quadric": None,
+            "en_ciocarlie": None, "clipped": None, "slide_offset": None, "seen_fraction": None,
+            "quadric": None,
         })
     return out
 
@@ -132,6 +134,7 @@ def candidate_to_dict(candidate: Candidate, result: PlanResult) -> dict:
         "collision_parts": list(candidate.collision_parts),
         "contacts": contacts,
         "quality": _quality_dict(candidate.quality),
+        "flags": list(candidate.flags),
     }
 
 
@@ -229,16 +232,22 @@ def _draw_candidate(ax, result: PlanResult, candidate: Candidate, colors, title)
     u = loaded.units
     mesh = result.segmentation.mesh
     labels = result.segmentation.face_labels
-    tri = mesh.vertices[mesh.faces] * k
+    cloud = getattr(loaded, "element", "face") == "point"
+    # A point cloud is drawn as its points (labels are per point), a mesh as its faces.
+    tri = loaded.points[:, None, :] * k if cloud else mesh.vertices[mesh.faces] * k
     face_colors = np.tile([0.82, 0.82, 0.8, 1.0], (len(tri), 1))
     face_colors[labels == candidate.segment_id] = colors
     view = _view_direction(candidate)
     light = view + np.array([0.2, 0.0, 0.6])
     light /= np.linalg.norm(light)
-    shade = 0.45 + 0.55 * np.clip(mesh.face_normals @ light, 0, 1)
+    normals = loaded.normals if cloud else mesh.face_normals
+    shade = 0.45 + 0.55 * np.clip(normals @ light, 0, 1)
     face_colors[:, :3] *= shade[:, None]
-    polys = list(tri)
-    poly_colors = list(face_colors)
+    polys = [] if cloud else list(tri)
+    poly_colors = [] if cloud else list(face_colors)
+    if cloud:
+        step = max(1, len(tri) // 8000)
+        ax.scatter(*tri[::step, 0].T, c=face_colors[::step], s=1.5, depthshade=False)
     for name, extents, transform in candidate.boxes:
         color = (0.95, 0.55, 0.1, 0.55) if name.startswith("pad") else (0.35, 0.4, 0.5, 0.35)
         for quad in _box_quads(extents, transform, k):

@@ -65,7 +65,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validation import positive_finite_float
-from .collision import MeshCollider, check_gripper
+from .collision import MeshCollider, PointCollider, check_gripper
 from .contact import (
     Pad,
     contact_patch,
@@ -74,7 +74,8 @@ from .contact import (
     quadric_contact_patch,
 )
 from .gripper import DEFAULT_GRIPPER, Gripper, gripper_boxes
-from .mesh import LoadedMesh, load_mesh
+from .mesh import LoadedMesh
+from .pointcloud import LoadedCloud, load_surface
 from .postures import GRASPABLE_TYPES, Posture, generate_postures
 from .quadric import ELLIPTIC_CYLINDER
 from .quality import Contact, ferrari_canny, min_effort, wrench_ball
@@ -182,6 +183,10 @@ class ContactResult:
     quadric : QuadricContact
     patch : softgrasp.contact.ContactPatch
         The full mesh patch (grid, interpenetration) for figures.
+    seen_fraction : float or None
+        Point clouds only: the fraction of the patch's load (its interpenetration
+        integral) on surface within reach of an observed point (see
+        :class:`_CloudSurface`); None for meshes.
     """
 
     point: np.ndarray
@@ -194,6 +199,7 @@ class ContactResult:
     clipped: bool
     quadric: QuadricContact
     patch: object = field(repr=False)
+    seen_fraction: float | None = None
 
 
 @dataclass(frozen=True)
@@ -247,6 +253,10 @@ class Candidate:
     boxes : list
         The gripper's bodies in the pressed pose (see :func:`gripper_boxes`); empty when
         the pads were never placed.
+    flags : tuple of str
+        Warnings that do not change the status: ``"unseen_contact"`` when a pad's patch
+        lies mostly (``seen_fraction`` < :data:`MIN_SEEN_FRACTION`) on surface no point of
+        the cloud observed, i.e. on the fitted quadric's extrapolation.
     """
 
     index: int
@@ -262,6 +272,7 @@ class Candidate:
     collision_parts: tuple
     reason: str
     boxes: list = field(default_factory=list, repr=False)
+    flags: tuple = ()
 
     @property
     def segment_id(self) -> int:
@@ -281,8 +292,9 @@ class ObjectProperties:
     center_of_mass : (3,) ndarray
         m.
     center_source : str
-        ``"volume"`` (uniform density over a closed mesh) or ``"surface"`` (area centroid
-        of an open mesh).
+        ``"volume"`` (uniform density over a closed mesh), ``"surface"`` (area centroid
+        of an open mesh) or ``"convex_hull"`` (a point cloud planned on without a mesh:
+        uniform density over the points' convex hull).
     volume : float
         m³ (of the convex hull when the mesh is open).
     mass : float
@@ -531,8 +543,8 @@ def plan(
         segmentation = mesh_or_path
         loaded = segmentation.loaded
     else:
-        loaded = (mesh_or_path if isinstance(mesh_or_path, LoadedMesh)
-                  else load_mesh(mesh_or_path, units))
+        loaded = (mesh_or_path if isinstance(mesh_or_path, (LoadedMesh, LoadedCloud))
+                  else load_surface(mesh_or_path, units))
         segmentation = decompose(loaded, threshold=threshold, progress=progress)
     timings["decompose"] = time.perf_counter() - start
     gripper = gripper or DEFAULT_GRIPPER
@@ -546,7 +558,7 @@ def plan(
     if changes:
         gripper = gripper.replace(**changes)
     settings = settings or PlanSettings()
-    mesh = segmentation.mesh
+    surface = _planning_surface(segmentation)
 
     segments = segmentation.segments
     if targets is None:
@@ -563,7 +575,7 @@ def plan(
     target_ids = tuple(s.id for s in chosen if s.type in GRASPABLE_TYPES)
 
     t0 = time.perf_counter()
-    props = object_properties(mesh, settings.density)
+    props = surface.object_properties(settings.density)
     timings["mass_properties"] = time.perf_counter() - t0
     if not postures:
         kinds = sorted({s.type for s in segments})
@@ -575,7 +587,7 @@ def plan(
         return PlanResult(segmentation, gripper, settings, props, [], [], target_ids, message,
                           timings)
 
-    evaluator = _Evaluator(mesh, segments, gripper, settings, props)
+    evaluator = _Evaluator(surface, segments, gripper, settings, props)
     candidates = evaluator.run(postures, progress)
     timings.update(evaluator.timings)
 
@@ -589,6 +601,9 @@ def plan(
                + ", ".join(f"{n} {s}" for s, n in counts.items() if n))
     if not ranked:
         message += "; no candidate passed"
+    unseen = sum("unseen_contact" in c.flags for c in candidates if c.status == "ok")
+    if unseen:
+        message += f"; {unseen} ok candidates touch mostly unseen surface (flagged)"
     timings["total"] = time.perf_counter() - start
     return PlanResult(segmentation, gripper, settings, props, candidates, ranked, target_ids,
                       message, timings)
@@ -603,8 +618,8 @@ def _with_rank(candidate: Candidate, rank) -> Candidate:
 class _Evaluator:
     """Evaluates candidates, sharing work between postures that place the pads alike."""
 
-    def __init__(self, mesh, segments, gripper, settings, props):
-        self.mesh, self.segments, self.gripper = mesh, segments, gripper
+    def __init__(self, surface, segments, gripper, settings, props):
+        self.surface, self.segments, self.gripper = surface, segments, gripper
         self.settings, self.props = settings, props
         self.seam = (0.5 * gripper.press_depth if settings.seam_tolerance is None
                      else float(settings.seam_tolerance))
@@ -613,10 +628,10 @@ class _Evaluator:
         self.timings = {"patches": 0.0, "collision": 0.0, "quality": 0.0}
 
     @property
-    def collider(self) -> MeshCollider:
+    def collider(self):
         if self._collider is None:
             t0 = time.perf_counter()
-            self._collider = MeshCollider(self.mesh)
+            self._collider = self.surface.collider()
             self.timings["collision"] += time.perf_counter() - t0
         return self._collider
 
@@ -664,8 +679,8 @@ class _Evaluator:
         # Every pending member puts its pads where the first does (possibly swapped).
         t0 = time.perf_counter()
         pads = initial_pads(first, g)
-        contacts = tuple(mesh_contact(self.mesh, segment, first, pad, g,
-                                      self.settings.resolution) for pad in pads)
+        contacts = tuple(self.surface.contact(segment, first, pad, g,
+                                              self.settings.resolution) for pad in pads)
         self.timings["patches"] += time.perf_counter() - t0
         c = first.closing
         if not all(ct.in_contact for ct in contacts):
@@ -698,7 +713,8 @@ class _Evaluator:
                 t0 = time.perf_counter()
                 boxes = gripper_boxes(g, first.position, sign * first.approach, c, faces)
                 reports[sign] = (check_gripper(self.collider, boxes, target, self.seam,
-                                               surface=segment, mesh=self.mesh), boxes)
+                                               surface=segment,
+                                               mesh=self.surface.elements), boxes)
                 self.timings["collision"] += time.perf_counter() - t0
             report, _ = reports[sign]
             if report.collided:
@@ -708,7 +724,8 @@ class _Evaluator:
                 results.append((index, self._finish(index, p, first, contacts, faces,
                                 "collision", parts,
                                 f"{', '.join(parts)} overlap{'s' if len(parts) == 1 else ''} "
-                                f"{len(report.faces)} faces outside the pressed patches",
+                                f"{len(report.faces)} {self.surface.element_name} outside "
+                                f"the pressed patches",
                                 opening)))
                 continue
             if evaluated is None:
@@ -721,9 +738,7 @@ class _Evaluator:
 
     def _target_mask(self, segment):
         if segment.id not in self._target_masks:
-            mask = np.zeros(len(self.mesh.faces), dtype=bool)
-            mask[segment.faces] = True
-            self._target_masks[segment.id] = mask
+            self._target_masks[segment.id] = self.surface.target_mask(segment)
         return self._target_masks[segment.id]
 
     def _early(self, index, posture, status, reason):
@@ -746,11 +761,139 @@ class _Evaluator:
             own_faces = -faces[::-1] if flipped else faces
             boxes = gripper_boxes(self.gripper, first.position, posture.approach,
                                   posture.closing, own_faces)
+        flags = ("unseen_contact",) if any(
+            c.seen_fraction is not None and c.seen_fraction < MIN_SEEN_FRACTION
+            for c in ordered) else ()
         return Candidate(index, posture, status, None, position, posture.approach.copy(),
                          posture.closing.copy(), float(opening), ordered, quality, parts,
-                         reason, boxes)
+                         reason, boxes, flags)
 
 
 def _swap_finger(name: str) -> str:
     return {"pad1": "pad2", "pad2": "pad1", "finger1": "finger2",
             "finger2": "finger1"}.get(name, name)
+
+
+# --------------------------------------------------------------------------------------
+# The surface the pads touch and the gripper must miss: a mesh, or a point cloud
+# --------------------------------------------------------------------------------------
+
+MIN_SEEN_FRACTION = 0.5
+"""A contact whose patch has less than this fraction of its load on observed surface is
+flagged ``"unseen_contact"``."""
+
+
+def _planning_surface(segmentation: Segmentation):
+    if getattr(segmentation.loaded, "element", "face") == "point":
+        return _CloudSurface(segmentation.loaded, segmentation.face_labels)
+    return _MeshSurface(segmentation.mesh, segmentation.face_labels)
+
+
+class _MeshSurface:
+    """A triangle mesh: FCL collisions, Winkler patches on the mesh; regions are faces."""
+
+    element_name = "faces"
+
+    def __init__(self, mesh, face_labels):
+        self.mesh, self.labels = mesh, face_labels
+
+    @property
+    def elements(self):
+        return self.mesh
+
+    def collider(self):
+        return MeshCollider(self.mesh)
+
+    def target_mask(self, segment) -> np.ndarray:
+        return self.labels == segment.id
+
+    def contact(self, segment, posture, pad, gripper, resolution) -> ContactResult:
+        return mesh_contact(self.mesh, segment, posture, pad, gripper, resolution)
+
+    def object_properties(self, density) -> ObjectProperties:
+        return object_properties(self.mesh, density)
+
+
+class _CloudSurface(_MeshSurface):
+    """A point cloud (:class:`softgrasp.pointcloud.LoadedCloud`).
+
+    With a reconstructed mesh (``CloudOptions.reconstruct``) collisions and patches are
+    the mesh's, and each face belongs to the region of its nearest point. Without one the
+    collision test is against the points themselves (:class:`PointCollider`: a point
+    inside a gripper body collides, with the same pressed-patch and seam rules as faces)
+    and the patch is the Winkler patch on the region's fitted quadric, slid to touch it;
+    the mass properties are the convex hull's (uniform density).
+
+    Either way each contact reports ``seen_fraction``: the share of its load
+    (interpenetration integral) at patch points within ``max(2 spacing, 3 σ)`` of an
+    observed point. On a single view the far side of a region is the quadric's
+    extrapolation, and a pad there is flagged rather than trusted.
+    """
+
+    def __init__(self, cloud, point_labels):
+        from scipy.spatial import cKDTree
+
+        self.cloud = cloud
+        self.tree = cKDTree(cloud.points)
+        self.seen_radius = max(2.0 * cloud.spacing, 3.0 * cloud.noise)
+        self.mesh = cloud.mesh
+        if self.mesh is None:
+            self.labels = point_labels
+            self.element_name = "points"
+        else:
+            _, nearest = self.tree.query(self.mesh.triangles_center)
+            self.labels = point_labels[nearest]
+
+    @property
+    def elements(self):
+        return self.cloud.points if self.mesh is None else self.mesh
+
+    def collider(self):
+        return PointCollider(self.cloud.points) if self.mesh is None else MeshCollider(
+            self.mesh)
+
+    def contact(self, segment, posture, pad, gripper, resolution) -> ContactResult:
+        from dataclasses import replace
+
+        if self.mesh is not None:
+            result = mesh_contact(self.mesh, segment, posture, pad, gripper, resolution)
+        else:
+            patch = quadric_contact_patch(segment.coefficients, pad, gripper.press_depth,
+                                          resolution, slide_to_contact=True)
+            area = float(patch.area)
+            elliptic = (patch.in_contact and not patch.clipped
+                        and posture.surface != ELLIPTIC_CYLINDER)
+            result = ContactResult(
+                point=np.asarray(patch.center_of_pressure, dtype=float),
+                normal=np.asarray(pad.normal, dtype=float),
+                in_contact=bool(patch.in_contact), area=area,
+                semi_axes=np.asarray(patch.semi_axes, dtype=float) if elliptic else None,
+                en=float(patch.eccentricity),
+                en_ciocarlie=8.0 / 15.0 * math.sqrt(area / math.pi),
+                clipped=bool(patch.clipped),
+                quadric=quadric_contact(segment, posture, pad, gripper, resolution),
+                patch=patch)
+        return replace(result, seen_fraction=self.seen_fraction(result.patch))
+
+    def seen_fraction(self, patch) -> float | None:
+        """Share of the patch's load within ``seen_radius`` of an observed point."""
+        if not patch.in_contact:
+            return None
+        xi, eta = np.meshgrid(patch.grid_x, patch.grid_y)
+        delta = patch.interpenetration
+        mask = delta > 0
+        along = patch.slide_offset + patch.depth - delta[mask]
+        points = patch.pad.to_world(xi[mask], eta[mask], along)
+        distance, _ = self.tree.query(points, distance_upper_bound=self.seen_radius)
+        weight = delta[mask]
+        return float(weight[np.isfinite(distance)].sum() / weight.sum())
+
+    def object_properties(self, density) -> ObjectProperties:
+        from dataclasses import replace
+
+        import trimesh
+
+        if self.mesh is not None:
+            return object_properties(self.mesh, density)
+        hull = trimesh.convex.convex_hull(self.cloud.points)
+        return replace(object_properties(hull, density), center_source="convex_hull")
