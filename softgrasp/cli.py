@@ -24,14 +24,57 @@ def _add_units(p: argparse.ArgumentParser) -> None:
     )
 
 
+_INPUT_HELP = ("mesh file (OBJ, STL, PLY, OFF, GLB/GLTF), point cloud (PCD, XYZ, PTS, or a PLY "
+               "without faces) or built-in object name")
+
+
+def _add_cloud_options(p: argparse.ArgumentParser, reconstruct: bool = False) -> None:
+    """Options of the point-cloud steps (softgrasp.pointcloud.CloudOptions); meshes ignore
+    them."""
+    g = p.add_argument_group("point clouds", "used when the input is a point cloud")
+    g.add_argument("--voxel-size", type=float, default=None, metavar="L",
+                   help="voxel down-sampling with voxels of side L in the input's units "
+                   "(default: none)")
+    g.add_argument("--outlier-neighbors", type=int, default=20, metavar="K",
+                   help="statistical outlier removal over K neighbours; 0 disables it "
+                   "(default 20)")
+    g.add_argument("--outlier-std", type=float, default=3.0, metavar="S",
+                   help="remove points whose mean neighbour distance exceeds the average by "
+                   "S standard deviations (default 3)")
+    g.add_argument("--normal-neighbors", type=int, default=30, metavar="K",
+                   help="neighbours of the normal estimate when the file has no normals "
+                   "(default 30)")
+    g.add_argument("--drop-nonfinite", action="store_true",
+                   help="drop NaN/infinite points instead of refusing the cloud")
+    if reconstruct:
+        g.add_argument("--reconstruct", choices=["none", "poisson", "ball_pivoting"],
+                       default="none",
+                       help="reconstruct a mesh for the collision test and the contact patch "
+                       "(default none: collisions against the points, patches on the fitted "
+                       "quadrics)")
+
+
+def _load_input(args):
+    """The input as a LoadedMesh or, for cloud files, a LoadedCloud with the CLI's options."""
+    from .pointcloud import CloudOptions, load_surface
+
+    options = CloudOptions(
+        voxel_size=args.voxel_size, outlier_neighbors=args.outlier_neighbors,
+        outlier_std=args.outlier_std, normal_neighbors=args.normal_neighbors,
+        drop_nonfinite=args.drop_nonfinite,
+        reconstruct=getattr(args, "reconstruct", "none"))
+    return load_surface(args.input, args.units, options)
+
+
 def add_decompose(sub) -> None:
     p = sub.add_parser(
         "decompose",
         help="split a mesh into quadric surface regions",
-        description="Decompose a triangle mesh into quadric regions (ellipsoids, elliptic "
-        "cylinders, planes, ...) by greedy merging of face clusters in ascending fit error.",
+        description="Decompose a triangle mesh or a point cloud into quadric regions "
+        "(ellipsoids, elliptic cylinders, planes, ...) by greedy merging of face (or point) "
+        "clusters in ascending fit error.",
     )
-    p.add_argument("input", help="mesh file (OBJ, STL, PLY, OFF, GLB/GLTF) or built-in object name")
+    p.add_argument("input", help=_INPUT_HELP)
     _add_units(p)
     p.add_argument(
         "--threshold",
@@ -42,32 +85,36 @@ def add_decompose(sub) -> None:
     )
     p.add_argument("--json", metavar="OUT", help="write the segments as JSON")
     p.add_argument("--figure", metavar="PNG", help="write a figure of the regions")
-    p.add_argument("--colored-mesh", metavar="PLY", help="write the mesh coloured by region")
+    p.add_argument("--colored-mesh", metavar="PLY",
+                   help="write the mesh (or the cloud's points) coloured by region")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    _add_cloud_options(p)
 
 
 def run_decompose(args) -> int:
-    from .mesh import load_mesh
     from .report import check_writable, segmentation_to_dict, write_json
     from .segmentation import decompose
 
     outputs = [p for p in (args.json, args.figure, args.colored_mesh) if p]
     for path in outputs:  # before the work, so a mistake costs nothing
         check_writable(path, args.force)
-    loaded = load_mesh(args.input, args.units)
+    loaded = _load_input(args)
     result = decompose(loaded, threshold=args.threshold, progress=not args.quiet)
     data = segmentation_to_dict(result)
+    cloud = data["mesh"].get("kind") == "point_cloud"
     if args.json:
         write_json(data, args.json, overwrite=args.force)
     if args.figure:
+        from .pointcloud import plot_cloud_segmentation
         from .viz import plot_segmentation
 
-        plot_segmentation(result, args.figure)
+        (plot_cloud_segmentation if cloud else plot_segmentation)(result, args.figure)
     if args.colored_mesh:
+        from .pointcloud import export_colored_cloud
         from .viz import export_colored_mesh
 
-        export_colored_mesh(result, args.colored_mesh)
+        (export_colored_cloud if cloud else export_colored_mesh)(result, args.colored_mesh)
     if not args.quiet:
         _print_segments(data)
         for path in outputs:
@@ -78,17 +125,27 @@ def run_decompose(args) -> int:
 def _print_segments(data: dict, limit: int = 12) -> None:
     u = data["units"]
     m = data["mesh"]
-    print(
-        f"{data['source']}: {m['faces']} faces ({m['merged_vertices']} vertices merged, "
-        f"{m['dropped_degenerate_faces']} degenerate and {m['dropped_duplicate_faces']} "
-        f"duplicate faces dropped); threshold {data['threshold']:.4g} {u}^2"
-    )
+    cloud = m.get("kind") == "point_cloud"
+    if cloud:
+        steps = "; ".join(
+            f"{st['step']}" + (f" -{st['removed']}" if "removed" in st else "")
+            for st in m["steps"])
+        print(f"{data['source']}: {m['points']} of {m['points_read']} points ({steps}); "
+              f"noise ~{m['noise_estimate']:.3g} {u}; threshold {data['threshold']:.4g} {u}^2")
+    else:
+        print(
+            f"{data['source']}: {m['faces']} faces ({m['merged_vertices']} vertices merged, "
+            f"{m['dropped_degenerate_faces']} degenerate and {m['dropped_duplicate_faces']} "
+            f"duplicate faces dropped); threshold {data['threshold']:.4g} {u}^2"
+        )
+    count = "point_count" if cloud else "face_count"
     print(f"{len(data['segments'])} regions; lengths in {u}")
-    print(f"{'id':>4} {'type':<26} {'faces':>7} {'area':>10} {'rms err':>9}  semi-axes")
+    print(f"{'id':>4} {'type':<26} {'points' if cloud else 'faces':>7} {'area':>10} "
+          f"{'rms err':>9}  semi-axes")
     for s in data["segments"][:limit]:
         semi = ", ".join("-" if v is None else f"{v:.2f}" for v in s["semi_axes"])
         print(
-            f"{s['id']:>4} {s['type']:<26} {s['face_count']:>7} {s['area']:>10.4g} "
+            f"{s['id']:>4} {s['type']:<26} {s[count]:>7} {s['area']:>10.4g} "
             f"{s['rms_error']:>9.3g}  {semi}"
         )
     if len(data["segments"]) > limit:
@@ -102,9 +159,10 @@ def add_plan(sub) -> None:
         description="Decompose a mesh into quadric regions, generate 24 grasp postures on "
         "every ellipsoid and elliptic cylinder, reject those that are too wide, too sharp, "
         "colliding or without contact, evaluate the rest with soft-contact grasp quality and "
-        "rank them by epsilon.",
+        "rank them by epsilon. A point cloud is planned on its points (or on a reconstructed "
+        "mesh); candidates whose pads touch mostly unseen surface are flagged.",
     )
-    p.add_argument("input", help="mesh file (OBJ, STL, PLY, OFF, GLB/GLTF) or built-in object name")
+    p.add_argument("input", help=_INPUT_HELP)
     _add_units(p)
     p.add_argument("--gripper", metavar="FILE",
                    help="gripper TOML file, lengths in --units (default: an 85 mm two-finger "
@@ -125,11 +183,11 @@ def add_plan(sub) -> None:
     p.add_argument("--figure", metavar="PNG", help="write a figure of the best grasps")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    _add_cloud_options(p, reconstruct=True)
 
 
 def run_plan(args) -> int:
     from .gripper import DEFAULT_GRIPPER, load_gripper
-    from .mesh import load_mesh
     from .plan_report import plan_to_dict, plot_plan
     from .planner import PlanSettings, plan
     from .report import check_writable, write_json
@@ -139,7 +197,7 @@ def run_plan(args) -> int:
     outputs = [p for p in (args.json, args.figure) if p]
     for path in outputs:
         check_writable(path, args.force)
-    loaded = load_mesh(args.input, args.units)
+    loaded = _load_input(args)
     gripper = load_gripper(args.gripper, loaded.units) if args.gripper else DEFAULT_GRIPPER
     result = plan(loaded, gripper=gripper, mu=args.mu, depth=args.depth,
                   threshold=args.threshold, settings=PlanSettings(density=args.density),
@@ -175,6 +233,59 @@ def _print_plan(data: dict, top: int) -> None:
         print(f"{c['rank']:>4} {c['index']:>4} {c['segment_id']:>6} {c['surface']:<17} "
               f"{q['epsilon']:>8.4f} {q['epsilon_ciocarlie']:>9.4f} {q['epsilon_fc']:>7.4f} "
               f"{force:>7} {c['opening']:>8.2f}  {direction}")
+
+
+def add_view(sub) -> None:
+    p = sub.add_parser(
+        "view",
+        help="render the point cloud one depth camera sees of a mesh",
+        description="Cast one ray per pixel of a pinhole camera at a mesh (open3d) and write "
+        "the first hits, with Gaussian depth noise along the rays, as a point cloud in the "
+        "input's units. The camera is given by its position, or by azimuth, elevation and "
+        "distance around the mesh's bounding-box centre.",
+    )
+    p.add_argument("input", help="mesh file or built-in object name")
+    _add_units(p)
+    p.add_argument("--out", required=True, metavar="CLOUD",
+                   help="output cloud (.ply, .pcd, .xyz or .pts)")
+    p.add_argument("--camera", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   help="camera position in the input's units (overrides the angles)")
+    p.add_argument("--target", type=float, nargs=3, metavar=("X", "Y", "Z"),
+                   help="point looked at (default: the bounding-box centre)")
+    p.add_argument("--azimuth", type=float, default=30.0,
+                   help="degrees about +z from +x (default 30)")
+    p.add_argument("--elevation", type=float, default=25.0,
+                   help="degrees above the xy-plane (default 25)")
+    p.add_argument("--distance", type=float, default=None,
+                   help="camera distance in the input's units (default: 3 half-diagonals)")
+    p.add_argument("--noise", type=float, default=0.0,
+                   help="depth noise standard deviation in the input's units (default 0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
+    p.add_argument("--resolution", type=int, nargs=2, default=(320, 240),
+                   metavar=("W", "H"), help="image size in pixels (default 320 240)")
+    p.add_argument("--normals", action="store_true",
+                   help="also write the true surface normals (a camera measures none)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def run_view(args) -> int:
+    from .report import check_writable
+    from .views import render_view
+
+    check_writable(args.out, args.force)
+    view = render_view(args.input, camera=args.camera, target=args.target, units=args.units,
+                       azimuth=args.azimuth, elevation=args.elevation,
+                       distance=args.distance, noise=args.noise, seed=args.seed,
+                       resolution=tuple(args.resolution))
+    view.save(args.out, with_normals=args.normals)
+    if not args.quiet:
+        k = 1.0 / view.scale
+        camera = ", ".join(f"{v * k:.4g}" for v in view.camera)
+        print(f"{view.source}: {len(view.points)} points seen from ({camera}) {view.units}, "
+              f"depth noise {args.noise:g} {view.units}, seed {view.seed}")
+        print(f"wrote {args.out}")
+    return 0
 
 
 def add_objects(sub) -> None:
@@ -329,6 +440,7 @@ COMMANDS = {
     "plan": (add_plan, run_plan),
     "simulate": (add_simulate, run_simulate),
     "sweep": (add_sweep, run_sweep),
+    "view": (add_view, run_view),
 }
 
 

@@ -1,0 +1,212 @@
+"""What one depth camera sees of a mesh: a single-view point cloud by ray casting (open3d).
+
+A pinhole camera at ``camera_position`` looks at ``target``; one ray per pixel is cast
+against the mesh (``open3d.t.geometry.RaycastingScene``) and the first hit is the pixel's
+point. Depth noise is Gaussian along each ray (a time-of-flight or stereo camera errs in
+depth, not across the image), with a given standard deviation and seed; the same
+arguments and seed give the same cloud, bit for bit. Hits more oblique than
+``max_incidence`` (the angle between the ray and the surface normal) are dropped, as a
+real sensor loses them.
+
+Lengths are in the mesh's input units at this interface (as the CLI takes them) and in
+metres inside :class:`PartialView`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import positive_finite_float
+from .mesh import LoadedMesh, load_mesh
+
+__all__ = ["PartialView", "camera_position", "render_view"]
+
+
+@dataclass(frozen=True)
+class PartialView:
+    """A rendered single-view cloud (SI units inside).
+
+    Attributes
+    ----------
+    points : (n, 3) ndarray
+        Noisy hit points, m.
+    true_points : (n, 3) ndarray
+        The same hits without noise, m.
+    normals : (n, 3) ndarray
+        Outward normals of the faces hit (what a camera does not measure; for evaluation).
+    faces : (n,) int ndarray
+        Index of the face each ray hit.
+    camera : (3,) ndarray
+        Camera position, m.
+    target : (3,) ndarray
+        Point looked at, m.
+    units : str
+        The mesh's input units.
+    noise : float
+        Depth noise standard deviation, m.
+    seed : int
+    source : str
+    """
+
+    points: np.ndarray
+    true_points: np.ndarray
+    normals: np.ndarray
+    faces: np.ndarray
+    camera: np.ndarray
+    target: np.ndarray
+    units: str
+    noise: float
+    seed: int
+    source: str
+
+    @property
+    def scale(self) -> float:
+        from .mesh import unit_scale
+
+        return unit_scale(self.units)
+
+    def to_cloud(self, options=None, with_normals: bool = False):
+        """The view as a :class:`softgrasp.pointcloud.LoadedCloud` (normals estimated
+        unless ``with_normals``)."""
+        from .pointcloud import load_cloud
+
+        return load_cloud(self.points / self.scale, self.units, options,
+                          normals=self.normals if with_normals else None)
+
+    def save(self, path, with_normals: bool = False) -> None:
+        """Write the noisy points in the input's units (PLY, PCD, XYZ or PTS by suffix)."""
+        from .pointcloud import write_cloud
+
+        write_cloud(path, self.points / self.scale, self.normals if with_normals else None)
+
+
+def camera_position(center, distance: float, azimuth_deg: float,
+                    elevation_deg: float) -> np.ndarray:
+    """A camera ``distance`` from ``center``, at an azimuth about +z (from +x toward +y)
+    and an elevation above the xy-plane (degrees)."""
+    az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
+    direction = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
+                          math.sin(el)])
+    return np.asarray(center, dtype=float) + distance * direction
+
+
+def render_view(
+    source,
+    camera=None,
+    target=None,
+    units: str | None = None,
+    *,
+    azimuth: float = 30.0,
+    elevation: float = 25.0,
+    distance: float | None = None,
+    noise: float = 0.0,
+    seed: int = 0,
+    resolution: tuple = (320, 240),
+    fov_deg: float = 45.0,
+    max_incidence_deg: float = 85.0,
+) -> PartialView:
+    """Render the cloud one pinhole camera sees of a mesh.
+
+    Parameters
+    ----------
+    source : path, built-in name, trimesh.Trimesh or LoadedMesh
+    camera : (3,) array_like, optional
+        Camera position in the input's units. Default: ``distance`` from the target at
+        ``azimuth`` and ``elevation`` (degrees; see :func:`camera_position`).
+    target : (3,) array_like, optional
+        Point looked at, input units (default: the centre of the mesh's bounding box).
+    units : {'m', 'cm', 'mm'}, optional
+        Units of the mesh (as :func:`softgrasp.mesh.load_mesh`).
+    distance : float, optional
+        Input units; default 3 times the bounding box's half-diagonal.
+    noise : float
+        Standard deviation of the depth noise along each ray, input units.
+    seed : int
+        Seed of the noise.
+    resolution : (int, int)
+        Image width and height in pixels.
+    fov_deg : float
+        Horizontal field of view.
+    max_incidence_deg : float
+        Hits whose ray meets the surface more obliquely than this are dropped.
+
+    Returns
+    -------
+    PartialView
+
+    Raises
+    ------
+    ValueError
+        Bad camera, noise, resolution or angles, or a view that sees nothing.
+    """
+    import open3d as o3d
+
+    loaded = source if isinstance(source, LoadedMesh) else load_mesh(source, units)
+    s = loaded.scale
+    mesh = loaded.mesh
+    lo, hi = mesh.bounds
+    target_m = (0.5 * (lo + hi) if target is None
+                else _vector("target", target) * s)
+    if camera is None:
+        d = (3.0 * 0.5 * float(np.linalg.norm(hi - lo)) if distance is None
+             else positive_finite_float("distance", distance) * s)
+        camera_m = camera_position(target_m, d, azimuth, elevation)
+    else:
+        camera_m = _vector("camera", camera) * s
+    if noise is None or not (math.isfinite(noise) and noise >= 0):
+        raise ValueError(f"noise: must be a non-negative number, got {noise!r}")
+    width, height = (int(v) for v in resolution)
+    if width < 2 or height < 2:
+        raise ValueError(f"resolution: must be at least 2 x 2 pixels, got {resolution!r}")
+    if not 0 < fov_deg < 180:
+        raise ValueError(f"fov_deg: must lie in (0, 180), got {fov_deg!r}")
+    forward = target_m - camera_m
+    if not np.linalg.norm(forward) > 0:
+        raise ValueError("camera: coincides with the target")
+    forward /= np.linalg.norm(forward)
+    up = np.array([0.0, 0.0, 1.0]) if abs(forward[2]) < 0.99 else np.array([0.0, 1.0, 0.0])
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    focal = 0.5 * width / math.tan(math.radians(fov_deg) / 2)
+    u = (np.arange(width) + 0.5 - 0.5 * width) / focal
+    v = (np.arange(height) + 0.5 - 0.5 * height) / focal
+    uu, vv = np.meshgrid(u, v)
+    directions = (forward + uu[..., None] * right + vv[..., None] * down).reshape(-1, 3)
+    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    # Ray origins are relative to the camera so that float32 keeps its digits near 0.
+    scene = o3d.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d.core.Tensor((mesh.vertices - camera_m).astype(np.float32)),
+                        o3d.core.Tensor(mesh.faces.astype(np.uint32)))
+    rays = np.hstack([np.zeros_like(directions), directions]).astype(np.float32)
+    hit = scene.cast_rays(o3d.core.Tensor(rays))
+    t = hit["t_hit"].numpy().astype(np.float64)
+    faces = hit["primitive_ids"].numpy().astype(np.int64)
+    ok = np.isfinite(t)
+    normals = np.zeros_like(directions)
+    normals[ok] = mesh.face_normals[faces[ok]]
+    cos_incidence = -np.einsum("ij,ij->i", directions, normals)
+    ok &= cos_incidence >= math.cos(math.radians(max_incidence_deg))
+    if not ok.any():
+        raise ValueError(f"camera: the view from {(camera_m / s).tolist()} {loaded.units} "
+                         f"toward {(target_m / s).tolist()} sees no surface of "
+                         f"{loaded.source}")
+    directions, t, faces, normals = directions[ok], t[ok], faces[ok], normals[ok]
+    true_points = camera_m + t[:, None] * directions
+    depth_noise = np.random.default_rng(seed).normal(scale=noise * s, size=len(t))
+    points = true_points + depth_noise[:, None] * directions
+    return PartialView(points, true_points, normals, faces, camera_m, target_m,
+                       loaded.units, float(noise * s), int(seed), loaded.source)
+
+
+def _vector(name, value) -> np.ndarray:
+    try:
+        v = np.asarray(value, dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be 3 numbers, got {value!r}") from None
+    if not np.isfinite(v).all():
+        raise ValueError(f"{name}: must be finite, got {value!r}")
+    return v
