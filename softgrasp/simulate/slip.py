@@ -33,8 +33,8 @@ class RampResult:
     slipped : bool
         The object slipped before the ramp ended.
     load : float
-        The largest ramp value held: the value of the last step before the slip onset
-        (NaN when it never slipped).
+        The ramp value at the slip onset (NaN when it never slipped): ``sqrt(speed)``,
+        linear in time once the object slides under a linear ramp, extrapolated to zero.
     normal_forces : (2,) ndarray
         Pad normal forces read back from MuJoCo's contacts in that last held state (or at
         the end of the ramp), N.
@@ -226,7 +226,31 @@ def ramp_test(scene: GraspScene, grip, load, start: float, stop: float, gravity:
     onset = slipped_at
     while onset > 0 and history[onset - 1][3] >= s.onset_speed:
         onset -= 1
-    # The last load held (the state before the onset step, whose forces were read then).
-    _, forces, counts, _ = history[onset]
-    held = history[onset - 1][0] if onset > 0 else start
-    return RampResult(True, float(held), forces, counts, slipped_at + 1, *geometry)
+    step = _onset_step(np.array([h[3] for h in history[onset:slipped_at + 1]])) + onset
+    # The load at the onset, and the forces read in the last state held before it.
+    value = start + (stop - start) * (step + 1.0) / steps
+    _, forces, counts, _ = history[int(np.clip(np.floor(step + 1.0), 0, slipped_at))]
+    return RampResult(True, float(value), forces, counts, slipped_at + 1, *geometry)
+
+
+def _onset_step(speeds: np.ndarray) -> float:
+    """When the slip began, in steps after the first of ``speeds`` (fractional, < 0).
+
+    ``speeds[j]`` is measured at the end of step ``j``, when the ramp has reached value
+    ``j``; the result ``x`` says the ramp's value at ``x`` (between steps) was the limit.
+
+    Past the limit a linear ramp leaves an unbalanced load growing like ``t - t0``, so the
+    sliding speed grows like ``(t - t0)²``: ``sqrt(speed)`` is a line in ``t`` whose zero is
+    the onset. Heavy objects take tens of steps to reach ``onset_speed``; without this the
+    load would be read that late (0.5 % high on a 0.76 kg bottle at the default ramp).
+    Falls back to ``-1`` (the last value before the first step above ``onset_speed``)
+    when the fit is not usable.
+    """
+    if len(speeds) < 3:
+        return -1.0
+    t = np.arange(len(speeds), dtype=float)
+    root = np.sqrt(speeds)
+    slope, intercept = np.polyfit(t, root, 1)
+    if not slope > 0:
+        return -1.0
+    return float(np.clip(-intercept / slope, -len(speeds), 0.0))
