@@ -32,6 +32,7 @@ _LAZY = {
     "Candidate": "softgrasp.planner",
     "Gripper": "softgrasp.gripper",
     "load_gripper": "softgrasp.gripper",
+    "simulate_plan": "softgrasp.simulate",
     "run_sweep": "softgrasp.sweep",
 }
 
