@@ -11,9 +11,11 @@ order of completion does, and the tables are merged in sweep order.
 
 from __future__ import annotations
 
+import contextlib
 import importlib.util
 import logging
 import os
+import sys
 
 from .point import run_point
 
@@ -71,22 +73,84 @@ def _lost(task, exc) -> dict:
                      "or was lost)", "traceback": ""}
 
 
-def _process(tasks, workers: int):
+def _spawn_pool(workers: int):
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
 
     # spawn: workers start clean (no copied locks or compiler threads of this process).
-    pool = ProcessPoolExecutor(max_workers=workers,
+    return ProcessPoolExecutor(max_workers=workers,
                                mp_context=multiprocessing.get_context("spawn"))
+
+
+@contextlib.contextmanager
+def _main_not_reimported():
+    """Start workers without re-running the caller's script in them.
+
+    A spawned worker normally imports the parent's ``__main__`` file first; for a script
+    without an ``if __name__ == "__main__"`` guard (the studies in ``experiments/``) that
+    would run the script again in every worker. The workers only need
+    :func:`run_point`, which lives in this package, so the main file is hidden from
+    multiprocessing while workers start.
+    """
+    main = sys.modules.get("__main__")
+    path = getattr(main, "__file__", None)
+    hide = main is not None and path is not None and getattr(main, "__spec__", None) is None
+    if hide:
+        del main.__file__
     try:
-        futures = {pool.submit(run_point, task): task for task in tasks}
-        for future in as_completed(futures):
-            try:
-                yield future.result()
-            except Exception as exc:  # BrokenProcessPool: a worker was killed
-                yield _lost(futures[future], exc)
+        yield
+    finally:
+        if hide:
+            main.__file__ = path
+
+
+def _process(tasks, workers: int):
+    """At most ``workers`` points in flight, so a worker that crashes (a segfault in a
+    native library, the out-of-memory killer) implicates only those; each is then run
+    alone in a fresh process, and only the one that crashes again is recorded as failed."""
+    from concurrent.futures import FIRST_COMPLETED, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    queue = list(reversed(tasks))
+    pool = _spawn_pool(workers)
+    running = {}
+    try:
+        while queue or running:
+            while queue and len(running) < workers:
+                task = queue.pop()
+                with _main_not_reimported():
+                    running[pool.submit(run_point, task)] = task
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            suspects = []
+            for future in finished:
+                task = running.pop(future)
+                try:
+                    yield future.result()
+                except BrokenProcessPool:
+                    suspects.append(task)
+            if suspects:
+                suspects += list(running.values())
+                running.clear()
+                pool.shutdown(wait=False, cancel_futures=True)
+                pool = _spawn_pool(workers)
+                for task in suspects:
+                    yield _alone(task)
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _alone(task) -> dict:
+    from concurrent.futures.process import BrokenProcessPool
+
+    pool = _spawn_pool(1)
+    try:
+        with _main_not_reimported():
+            future = pool.submit(run_point, task)
+        return future.result()
+    except BrokenProcessPool as exc:
+        return _lost(task, exc)
+    finally:
+        pool.shutdown(wait=True)
 
 
 def _dask(tasks, workers: int, scheduler: str | None):

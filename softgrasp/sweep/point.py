@@ -79,12 +79,15 @@ def stage_inputs(values: dict, metres_per_unit: float):
 def load_object(task: PointTask):
     """The point's object as a :class:`softgrasp.mesh.LoadedMesh` reporting in ``task.units``.
 
-    Files go through :func:`softgrasp.mesh.load_mesh`, the loader :func:`softgrasp.plan`
-    uses, with the config's units. Built-in objects are generated in their own units (mm)
-    and then report in the config's units (the mesh itself is in metres either way).
+    Files go through :func:`softgrasp.pointcloud.load_surface`, the loader
+    :func:`softgrasp.segmentation.decompose` (and so :func:`softgrasp.plan`) uses: a mesh
+    file gives a LoadedMesh, a cloud file a LoadedCloud. Built-in objects are generated in
+    their own units (mm) and then report in the config's units (the geometry itself is in
+    metres either way).
     """
     from ..mesh import load_mesh
     from ..objects import builtin_object
+    from ..pointcloud import load_surface
 
     spec = task.object
     if spec.kind == "builtin":
@@ -93,7 +96,7 @@ def load_object(task: PointTask):
         loaded = load_mesh(built, built.metadata.get("units", "mm"))
         loaded = dataclasses.replace(loaded, units=task.units, source=spec.name)
     else:
-        loaded = load_mesh(spec.path, task.units)
+        loaded = load_surface(spec.path, task.units)
         loaded = dataclasses.replace(loaded, source=spec.name)
     return loaded
 
@@ -102,6 +105,9 @@ def _with_noise(loaded, noise_m: float, task: PointTask):
     """Every vertex displaced by N(0, noise²) per axis, seeded by the sweep seed and object."""
     if not noise_m:
         return loaded
+    if getattr(loaded, "element", "face") != "face":
+        raise ValueError(f"object.noise: applies to meshes; {task.object.name!r} is a point "
+                         "cloud (add the noise to the cloud's file instead)")
     import trimesh
 
     entropy = [task.seed, int(task.object.digest.encode().hex()[:15], 16)]
@@ -201,7 +207,7 @@ def _summary(segmentation, result, k: float) -> dict:
         "graspable_regions": len(graspable),
         "fit_error_mean": float(np.sum(areas * errors) / np.sum(areas)) * k * k,
         "fit_error_max": float(np.max(errors)) * k * k,
-        "faces": int(len(segmentation.mesh.faces)),
+        "faces": int(len(segmentation.face_labels)),
         "best_epsilon": None if best is None else best.epsilon,
         "best_index": result.ranked[0].index if result.ranked else None,
     }

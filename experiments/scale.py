@@ -1,0 +1,107 @@
+"""Study 5: scale: plan on pybullet_data's procedural meshes, objects per minute on 1 and 2 workers.
+
+The config (experiments/scale.toml) lists all 1,000 meshes of pybullet_data/random_urdfs;
+``--limit N`` plans the first N with one worker process and the next N with two, so the
+two rates are measured on the same kind of objects in one run (N = 500 covers them all).
+Reports objects per minute for each, failures by cause, the outcome of every object, and
+the distribution of the best epsilon.
+
+Run:  .venv/bin/python experiments/scale.py --limit 40
+Writes figures/scale.png and figures/scale_summary.csv.
+"""
+
+import argparse
+import collections
+import csv
+import dataclasses
+import os
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from softgrasp.sweep import load_config, run_sweep
+from softgrasp.sweep.analysis import read_table
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+FIGURES = os.path.join(HERE, "..", "figures")
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--config", default=os.path.join(HERE, "scale.toml"))
+parser.add_argument("--out", default=os.path.join(FIGURES, "sweeps", "scale"))
+parser.add_argument("--limit", type=int, default=500, help="objects per worker count")
+parser.add_argument("--prefix", default="scale")
+args = parser.parse_args()
+
+# --- 1. Two sweeps of N objects each, on 1 and on 2 worker processes ------------------------
+config = load_config(args.config)
+objects = config.objects
+rates = {}
+for workers, chunk in ((1, objects[: args.limit]), (2, objects[args.limit: 2 * args.limit])):
+    part = dataclasses.replace(config, objects=chunk)
+    summary = run_sweep(part, os.path.join(args.out, f"workers_{workers}"),
+                        executor="process", workers=workers)
+    ran = summary.done + summary.failed
+    if ran:  # a resumed run measures only what it ran
+        rates[workers] = {"objects": ran, "seconds": summary.seconds,
+                          "per_minute": 60.0 * ran / summary.seconds}
+for workers, r in rates.items():
+    print(f"{workers} worker(s): {r['objects']} objects in {r['seconds']:.1f} s = "
+          f"{r['per_minute']:.1f} objects per minute (worker start-up included)")
+if len(rates) == 2:
+    print(f"speed-up 2 vs 1 workers: {rates[2]['per_minute'] / rates[1]['per_minute']:.2f}")
+
+# --- 2. Outcomes, failures by cause, best epsilon -------------------------------------------
+outcomes, causes, best = collections.Counter(), collections.Counter(), []
+for workers in (1, 2):
+    points = read_table(os.path.join(args.out, f"workers_{workers}", "points.csv"))
+    for i in range(len(points["point_id"])):
+        if points["outcome"][i] != "done":
+            outcomes["failed"] += 1
+            causes[str(points["error"][i]).split(":")[0]] += 1
+        elif points["n_ok"][i] > 0:
+            outcomes["ok grasp"] += 1
+            best.append(points["best_epsilon"][i])
+        elif points["graspable_regions"][i] == 0:
+            outcomes["no graspable region"] += 1
+        else:
+            status = max(("too_wide", "too_sharp", "collision", "no_contact"),
+                         key=lambda s: points[f"n_{s}"][i])
+            outcomes[f"no ok grasp (mostly {status})"] += 1
+best = np.array(best)
+total = sum(outcomes.values())
+print(f"{total} objects: " + ", ".join(f"{n} {k}" for k, n in outcomes.most_common()))
+print("failures by cause:", dict(causes) or "none")
+if len(best):
+    print(f"best epsilon: median {np.median(best):.4f}, 10-90 % {np.percentile(best, 10):.4f}"
+          f"-{np.percentile(best, 90):.4f}, max {best.max():.4f}")
+
+with open(os.path.join(FIGURES, f"{args.prefix}_summary.csv"), "w", newline="") as fh:
+    writer = csv.writer(fh)
+    writer.writerow(["quantity", "value"])
+    for workers, r in rates.items():
+        writer.writerow([f"objects_per_minute_{workers}_workers", f"{r['per_minute']:.2f}"])
+        writer.writerow([f"objects_{workers}_workers", r["objects"]])
+    for k, n in outcomes.most_common():
+        writer.writerow([f"outcome: {k}", n])
+    for k, n in causes.most_common():
+        writer.writerow([f"failure: {k}", n])
+    if len(best):
+        writer.writerow(["best_epsilon_median", f"{np.median(best):.5f}"])
+
+# --- 3. Figure ------------------------------------------------------------------------------
+fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+axes[0].bar([f"{w} worker(s)" for w in rates], [r["per_minute"] for r in rates.values()])
+axes[0].set(ylabel="objects per minute", title="throughput (process pool)")
+labels = [k for k, _ in outcomes.most_common()]
+axes[1].barh(labels, [outcomes[k] for k in labels])
+axes[1].set(xlabel="objects", title=f"outcome of {total} random_urdfs objects")
+axes[1].tick_params(axis="y", labelsize=7)
+if len(best):
+    axes[2].hist(best, bins=30)
+axes[2].set(xlabel="best epsilon per object", ylabel="objects", title="best grasp quality")
+fig.tight_layout()
+fig.savefig(os.path.join(FIGURES, f"{args.prefix}.png"), dpi=130)
+print(f"wrote figures/{args.prefix}.png and figures/{args.prefix}_summary.csv")
