@@ -224,7 +224,11 @@ class Segmentation:
         return self.loaded.mesh
 
     def at(self, threshold: float) -> Segmentation:
-        """The segmentation at a smaller threshold (input units²), read from the tree."""
+        """The segmentation at another threshold (input units²), read from the merge tree.
+
+        :func:`decompose` keeps the whole hierarchy, so any threshold, finer or coarser,
+        gives exactly what decomposing again with it would, without recomputing.
+        """
         t = positive_finite_float("threshold", threshold) * self.loaded.scale**2
         return _segments_from_tree(self.loaded, self.tree, t, self.params)
 
@@ -465,7 +469,9 @@ def decompose(
         graph = cloud_graph(loaded)
     else:
         graph = mesh_graph(loaded.mesh)
-    tree = build_merge_tree(graph, t, params, progress=progress)
+    # The whole hierarchy, not just up to t: merges past the threshold are few (at most
+    # one per region) and cheap, and any coarser threshold can then be read with .at().
+    tree = build_merge_tree(graph, np.inf, params, progress=progress)
     return _segments_from_tree(loaded, tree, t, params)
 
 

@@ -125,7 +125,7 @@ def test_noisy_ellipsoid_keeps_its_semi_axes():
     assert np.sqrt(seg.fit_error) * 1e3 == pytest.approx(0.1, rel=0.5)
 
 
-def test_merge_tree_reads_any_smaller_threshold_exactly():
+def test_merge_tree_reads_any_threshold_exactly():
     from softgrasp.objects import builtin_object
 
     mesh = builtin_object("pet_bottle", faces=3000)
@@ -135,8 +135,11 @@ def test_merge_tree_reads_any_smaller_threshold_exactly():
         read = coarse.at(t)
         assert np.array_equal(read.face_labels, direct.face_labels)
         assert [s.type for s in read.segments] == [s.type for s in direct.segments]
+    fine = decompose(mesh, threshold=0.01)
+    for t in (0.3, 1.0, 5.0):  # coarser thresholds read from the finer decomposition
+        assert np.array_equal(fine.at(t).face_labels, decompose(mesh, threshold=t).face_labels)
     with pytest.raises(ValueError, match="threshold"):
-        coarse.at(2.0)
+        coarse.at(-2.0)
 
 
 def test_flat_grid_is_one_compact_plane():
