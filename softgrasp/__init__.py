@@ -32,6 +32,11 @@ _LAZY = {
     "Candidate": "softgrasp.planner",
     "Gripper": "softgrasp.gripper",
     "load_gripper": "softgrasp.gripper",
+    "load_cloud": "softgrasp.pointcloud",
+    "load_surface": "softgrasp.pointcloud",
+    "LoadedCloud": "softgrasp.pointcloud",
+    "CloudOptions": "softgrasp.pointcloud",
+    "render_view": "softgrasp.views",
     "simulate_plan": "softgrasp.simulate",
     "run_sweep": "softgrasp.sweep",
 }

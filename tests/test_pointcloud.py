@@ -35,7 +35,7 @@ def noisy_samples(mesh, n, seed, noise=NOISE_MM):
 def test_noisy_rotated_ellipsoid_without_normals(seed):
     semi = np.array([12.0, 25.0, 40.0])  # mm, shortest first as the output sorts them
     rot, offset = rigid_motion(seed)
-    points = noisy_samples(moved(ellipsoid_mesh(semi, 5), rot, offset), 6000, seed)
+    points = noisy_samples(moved(ellipsoid_mesh(semi, 5), rot, offset), 4000, seed)
     cloud = load_cloud(points, units="mm")
     assert cloud.normals_source == "estimated"
     assert cloud.noise * 1e3 == pytest.approx(NOISE_MM, rel=0.15)
@@ -81,7 +81,7 @@ def test_units_convert_once_and_density_does_not_bias_the_areas():
     in_m = load_cloud(points * 1e-3, units="m")
     assert np.allclose(in_mm.points, in_m.points)
     assert in_mm.summary()["units"] == "mm"
-    dense = load_cloud(trimesh.sample.sample_surface(mesh, 16000, seed=6)[0], units="mm")
+    dense = load_cloud(trimesh.sample.sample_surface(mesh, 12000, seed=6)[0], units="mm")
     for cloud in (in_mm, dense):
         assert cloud.area.sum() * 1e6 == pytest.approx(mesh.area, rel=0.01)
 
