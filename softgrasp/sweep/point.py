@@ -22,6 +22,7 @@ import traceback
 from collections import OrderedDict
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .config import PARAMETERS, PLANNER_FIELDS, PointTask
 
@@ -152,6 +153,13 @@ def run_point(task: PointTask) -> dict:
     from ..planner import plan
 
     start = time.perf_counter()
+    # One BLAS thread in every executor: threaded reductions can round differently with
+    # the thread count, and the table must be the same bit for bit wherever it ran.
+    with threadpool_limits(limits=1):
+        return _run_point(task, start, plan, candidate_to_dict)
+
+
+def _run_point(task, start, plan, candidate_to_dict) -> dict:
     try:
         scale = _metres_per_unit(task.units)
         gripper, settings, decomposition, noise, faces = stage_inputs(task.values, scale)
