@@ -331,8 +331,14 @@ def build_merge_tree(
     threshold: float,
     params: DecompositionParams,
     progress: bool = False,
+    noise: float = 0.0,
 ) -> MergeTree:
-    """Run the greedy clustering over a surface graph up to ``threshold`` (m²)."""
+    """Run the greedy clustering over a surface graph up to ``threshold`` (m²).
+
+    ``noise`` is the data's measurement noise (an RMS distance in metres, 0 for meshes):
+    a merge error (a mean squared distance) below its square ties as well: any cluster of
+    noisy points fits that badly, and nothing distinguishes such merges.
+    """
     origin, scale = graph.origin, graph.scale
     n = len(graph)
     area, centroid, M, V = graph.area, graph.centroid, graph.M, graph.V
@@ -350,8 +356,11 @@ def build_merge_tree(
     perimeter[:n] = face_perimeter
     alive[:n] = True
     t_norm = threshold / scale**2
-    # Normalised units: the half-diagonal is 1.
-    floor = max(ERROR_FLOOR, params.tie_tolerance**2)
+    # Normalised units: the half-diagonal is 1. Below the noise variance, errors are all
+    # alike: as ties they merge small-first, which keeps a noisy cloud's hierarchy balanced
+    # (40k points with 0.1 mm noise: 4.8 s instead of 20 s, the same regions). A floor of
+    # (2σ)² was faster still but blurred sharp rims: crease-straddling clusters then tie.
+    floor = max(ERROR_FLOOR, params.tie_tolerance**2, (noise / scale) ** 2)
     args = (floor, params.shape_weight, params.rank_tol)
     capacity = 2 * len(fa) + 64
     heap = _empty_queue(capacity)
@@ -471,7 +480,8 @@ def decompose(
         graph = mesh_graph(loaded.mesh)
     # The whole hierarchy, not just up to t: merges past the threshold are few (at most
     # one per region) and cheap, and any coarser threshold can then be read with .at().
-    tree = build_merge_tree(graph, np.inf, params, progress=progress)
+    noise = float(getattr(loaded, "noise", 0.0) or 0.0)
+    tree = build_merge_tree(graph, np.inf, params, progress=progress, noise=noise)
     return _segments_from_tree(loaded, tree, t, params)
 
 
