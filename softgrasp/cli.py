@@ -106,10 +106,9 @@ def run_decompose(args) -> int:
     if args.json:
         write_json(data, args.json, overwrite=args.force)
     if args.figure:
-        from .pointcloud import plot_cloud_segmentation
         from .viz import plot_segmentation
 
-        (plot_cloud_segmentation if cloud else plot_segmentation)(result, args.figure)
+        plot_segmentation(result, args.figure)
     if args.colored_mesh:
         from .pointcloud import export_colored_cloud
         from .viz import export_colored_mesh

@@ -948,49 +948,7 @@ def export_colored_cloud(result, path) -> None:
 
 def plot_cloud_segmentation(result, path: str, title: str | None = None,
                             max_legend: int = 8, max_points: int = 20000) -> None:
-    """Scatter the points coloured by region, with the largest regions in a legend."""
-    import matplotlib
+    """Scatter the points coloured by region (see :func:`softgrasp.viz.plot_segmentation`)."""
+    from .viz import plot_segmentation
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Patch
-
-    from .viz import segment_colors
-
-    loaded = result.loaded
-    k = 1.0 / loaded.scale
-    pts = loaded.points * k
-    step = max(1, len(pts) // max_points)
-    colors = segment_colors(result)
-    light = np.array([0.4, -0.5, 0.75])
-    light /= np.linalg.norm(light)
-    shade = 0.55 + 0.45 * np.clip(loaded.normals @ light, 0, 1)
-    c = colors[result.face_labels][:, :3] * shade[:, None]
-    fig = plt.figure(figsize=(9, 6.5))
-    ax = fig.add_subplot(1, 1, 1, projection="3d")
-    ax.scatter(*pts[::step].T, c=c[::step], s=2, depthshade=False)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    centre, half = (lo + hi) / 2, (hi - lo).max() / 2
-    for setter, value in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
-        setter(value - half, value + half)
-    ax.set_box_aspect((1, 1, 1))
-    ax.view_init(elev=20, azim=-60)
-    for label, setter in zip("xyz", (ax.set_xlabel, ax.set_ylabel, ax.set_zlabel),
-                             strict=True):
-        setter(f"{label} [{loaded.units}]")
-    handles = []
-    for seg in result.segments[:max_legend]:
-        semi = ", ".join("∞" if not np.isfinite(v) else f"{v * k:.1f}" for v in seg.semi_axes)
-        label = f"#{seg.id} {seg.type.replace('_', ' ')} ({seg.face_count} points)"
-        if seg.type in ("ellipsoid", "elliptic_cylinder"):
-            label += f" ({semi}) {loaded.units}"
-        handles.append(Patch(color=colors[seg.id], label=label))
-    if len(result.segments) > max_legend:
-        handles.append(Patch(color="white",
-                             label=f"... and {len(result.segments) - max_legend} smaller"))
-    ax.legend(handles=handles, loc="upper left", fontsize=8, frameon=False)
-    ax.set_title(title or f"{loaded.source}: {len(result.segments)} quadric regions "
-                 f"from {len(pts)} points")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    plot_segmentation(result, path, title, max_legend, max_points)

@@ -44,8 +44,12 @@ def export_colored_mesh(result: Segmentation, path: str) -> None:
 
 
 def plot_segmentation(result: Segmentation, path: str, title: str | None = None,
-                      max_legend: int = 8) -> None:
-    """Render the mesh with one colour per segment and a legend of the largest ones."""
+                      max_legend: int = 8, max_points: int = 20000) -> None:
+    """Render the regions, one colour each, with the largest ones in a legend.
+
+    A mesh is drawn as shaded faces; a point cloud (``result.loaded.element == "point"``)
+    as shaded points, at most ``max_points`` of them.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -53,43 +57,58 @@ def plot_segmentation(result: Segmentation, path: str, title: str | None = None,
     from matplotlib.patches import Patch
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    k = 1.0 / result.loaded.scale
-    units = result.loaded.units
-    mesh = result.mesh
-    tri = mesh.vertices[mesh.faces] * k
-    colors = segment_colors(result)[result.face_labels]
+    loaded = result.loaded
+    k = 1.0 / loaded.scale
+    units = loaded.units
+    colors = segment_colors(result)
     # Simple Lambert shading from a fixed light so the shape reads in a still image.
     light = np.array([0.4, -0.5, 0.75])
     light /= np.linalg.norm(light)
-    shade = 0.55 + 0.45 * np.clip(mesh.face_normals @ light, 0, 1)
-    colors = colors.copy()
-    colors[:, :3] *= shade[:, None]
-
+    cloud = getattr(loaded, "element", "face") == "point"
     fig = plt.figure(figsize=(9, 6.5))
     ax = fig.add_subplot(1, 1, 1, projection="3d")
-    ax.add_collection3d(Poly3DCollection(tri, facecolors=colors, edgecolors="none"))
-    lo, hi = tri.reshape(-1, 3).min(axis=0), tri.reshape(-1, 3).max(axis=0)
+    if cloud:
+        pts = loaded.points * k
+        step = max(1, len(pts) // max_points)
+        shade = 0.55 + 0.45 * np.clip(loaded.normals @ light, 0, 1)
+        c = colors[result.face_labels][:, :3] * shade[:, None]
+        ax.scatter(*pts[::step].T, c=c[::step], s=2, depthshade=False)
+        element = "points"
+    else:
+        mesh = result.mesh
+        pts = mesh.vertices[mesh.faces] * k
+        shade = 0.55 + 0.45 * np.clip(mesh.face_normals @ light, 0, 1)
+        c = colors[result.face_labels].copy()
+        c[:, :3] *= shade[:, None]
+        ax.add_collection3d(Poly3DCollection(pts, facecolors=c, edgecolors="none"),
+                            autolim=False)
+        element = "faces"
+    flat = pts.reshape(-1, 3)
+    lo, hi = flat.min(axis=0), flat.max(axis=0)
     centre, half = (lo + hi) / 2, (hi - lo).max() / 2
-    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
-        setter(c - half, c + half)
+    for setter, value in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+        setter(value - half, value + half)
     ax.set_box_aspect((1, 1, 1))
     ax.view_init(elev=20, azim=-60)
-    ax.set_xlabel(f"x [{units}]")
-    ax.set_ylabel(f"y [{units}]")
-    ax.set_zlabel(f"z [{units}]")
-    seg_colors = segment_colors(result)
+    for axis, setter in zip("xyz", (ax.set_xlabel, ax.set_ylabel, ax.set_zlabel),
+                            strict=True):
+        setter(f"{axis} [{units}]")
     handles = []
     for seg in result.segments[:max_legend]:
         semi = ", ".join("∞" if not np.isfinite(v) else f"{v * k:.1f}" for v in seg.semi_axes)
         label = f"#{seg.id} {seg.type.replace('_', ' ')}"
+        if cloud:
+            label += f" ({seg.face_count} points)"
         if seg.type in ("ellipsoid", "elliptic_cylinder"):
             label += f" ({semi}) {units}"
-        handles.append(Patch(color=seg_colors[seg.id], label=label))
+        handles.append(Patch(color=colors[seg.id], label=label))
     rest = len(result.segments) - max_legend
     if rest > 0:
         handles.append(Patch(color="white", label=f"... and {rest} smaller regions"))
     ax.legend(handles=handles, loc="upper left", fontsize=8, frameon=False)
-    ax.set_title(title or f"{result.loaded.source}: {len(result.segments)} quadric regions")
+    count = len(loaded.points) if cloud else len(result.mesh.faces)
+    ax.set_title(title or f"{loaded.source}: {len(result.segments)} quadric regions "
+                 f"from {count} {element}")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
