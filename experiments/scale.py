@@ -1,12 +1,13 @@
 """Study 5: scale: plan on pybullet_data's procedural meshes, objects per minute on 1 and 2 workers.
 
-The config (experiments/scale.toml) lists all 1,000 meshes of pybullet_data/random_urdfs;
-``--limit N`` plans the first N with one worker process and the next N with two, so the
-two rates are measured on the same kind of objects in one run (N = 500 covers them all).
-Reports objects per minute for each, failures by cause, the outcome of every object, and
-the distribution of the best epsilon.
+The config (experiments/scale.toml) lists all 1,000 meshes of pybullet_data/random_urdfs.
+Two workers plan all of them (``--limit`` caps the count); one worker plans the first
+``--one-worker`` of them (default all), so both rates are measured on the same objects
+(the first ones) and the two tables can be compared row by row. Reports objects per minute
+for each, failures by cause, the outcome of every object, and the distribution of the best
+epsilon, from the two-worker table (all objects).
 
-Run:  .venv/bin/python experiments/scale.py --limit 40
+Run:  .venv/bin/python experiments/scale.py --one-worker 200
 Writes figures/scale.png and figures/scale_summary.csv.
 """
 
@@ -31,15 +32,16 @@ FIGURES = os.path.join(HERE, "..", "figures")
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--config", default=os.path.join(HERE, "scale.toml"))
 parser.add_argument("--out", default=os.path.join(FIGURES, "sweeps", "scale"))
-parser.add_argument("--limit", type=int, default=500, help="objects per worker count")
+parser.add_argument("--limit", type=int, default=None, help="objects on two workers")
+parser.add_argument("--one-worker", type=int, default=None, help="objects on one worker")
 parser.add_argument("--prefix", default="scale")
 args = parser.parse_args()
 
-# --- 1. Two sweeps of N objects each, on 1 and on 2 worker processes ------------------------
+# --- 1. Two sweeps over the same first objects, on 1 and on 2 worker processes -------------
 config = load_config(args.config)
-objects = config.objects
+objects = config.objects[: args.limit]
 rates = {}
-for workers, chunk in ((1, objects[: args.limit]), (2, objects[args.limit: 2 * args.limit])):
+for workers, chunk in ((1, objects[: args.one_worker]), (2, objects)):
     part = dataclasses.replace(config, objects=chunk)
     summary = run_sweep(part, os.path.join(args.out, f"workers_{workers}"),
                         executor="process", workers=workers)
@@ -55,8 +57,18 @@ if len(rates) == 2:
 
 # --- 2. Outcomes, failures by cause, best epsilon -------------------------------------------
 outcomes, causes, best = collections.Counter(), collections.Counter(), []
-for workers in (1, 2):
-    points = read_table(os.path.join(args.out, f"workers_{workers}", "points.csv"))
+tables = {w: read_table(os.path.join(args.out, f"workers_{w}", "points.csv")) for w in (1, 2)}
+same = [k for k in ("n_ok", "n_too_sharp", "n_collision", "best_epsilon")
+        if not np.array_equal(tables[1][k], tables[2][k][: len(tables[1][k])], equal_nan=True)]
+print(f"1- and 2-worker tables on the first {len(tables[1]['point_id'])} objects: "
+      + (f"differ in {same}" if same else "identical"))
+seconds = tables[2]["seconds"]
+print(f"planning time per object (in the worker): median {np.median(seconds):.2f} s, "
+      f"90 % {np.percentile(seconds, 90):.2f} s, max {seconds.max():.2f} s")
+per_status = collections.Counter()
+for points in (tables[2],):
+    for s in ("ok", "too_wide", "too_sharp", "collision", "no_contact"):
+        per_status[s] = int(np.nansum(points[f"n_{s}"]))
     for i in range(len(points["point_id"])):
         if points["outcome"][i] != "done":
             outcomes["failed"] += 1
@@ -74,6 +86,7 @@ best = np.array(best)
 total = sum(outcomes.values())
 print(f"{total} objects: " + ", ".join(f"{n} {k}" for k, n in outcomes.most_common()))
 print("failures by cause:", dict(causes) or "none")
+print("candidates by status:", dict(per_status))
 if len(best):
     print(f"best epsilon: median {np.median(best):.4f}, 10-90 % {np.percentile(best, 10):.4f}"
           f"-{np.percentile(best, 90):.4f}, max {best.max():.4f}")
@@ -88,8 +101,14 @@ with open(os.path.join(FIGURES, f"{args.prefix}_summary.csv"), "w", newline="") 
         writer.writerow([f"outcome: {k}", n])
     for k, n in causes.most_common():
         writer.writerow([f"failure: {k}", n])
+    for k, n in per_status.items():
+        writer.writerow([f"candidates {k}", n])
+    writer.writerow(["seconds_per_object_median", f"{np.median(seconds):.3f}"])
     if len(best):
         writer.writerow(["best_epsilon_median", f"{np.median(best):.5f}"])
+        writer.writerow(["best_epsilon_p10", f"{np.percentile(best, 10):.5f}"])
+        writer.writerow(["best_epsilon_p90", f"{np.percentile(best, 90):.5f}"])
+        writer.writerow(["best_epsilon_max", f"{best.max():.5f}"])
 
 # --- 3. Figure ------------------------------------------------------------------------------
 fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
