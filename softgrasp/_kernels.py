@@ -106,21 +106,6 @@ def _add_shifted(out, M, d):
 
 
 @njit(cache=True)
-def union_moments_about_first(area_a, centroid_a, M_a, V_a, area_b, centroid_b, M_b, V_b):
-    """Moments of the union about ``centroid_a`` (half the work of :func:`merge_moments`).
-
-    Good for evaluating a candidate merge; a merged cluster that is kept is stored about
-    its own centroid with :func:`merge_moments`.
-    """
-    M = M_a.copy()
-    V = V_a.copy()
-    d = centroid_b - centroid_a
-    _add_shifted(M, M_b, d)
-    _add_shifted(V, V_b, d)
-    return area_a + area_b, M, V
-
-
-@njit(cache=True)
 def merge_moments(area_a, centroid_a, M_a, V_a, area_b, centroid_b, M_b, V_b):
     """Moments of the union of two disjoint surface pieces, about its area centroid."""
     area = area_a + area_b
@@ -156,20 +141,6 @@ def _cholesky(A):
                 t -= L[i, k] * L[j, k]
             L[i, j] = t / L[j, j]
     return L, True
-
-
-@njit(cache=True)
-def _forward(L, B):
-    """Solve L X = B for lower-triangular L."""
-    n = L.shape[0]
-    X = np.empty_like(B)
-    for c in range(B.shape[1]):
-        for i in range(n):
-            t = B[i, c]
-            for k in range(i):
-                t -= L[i, k] * X[k, c]
-            X[i, c] = t / L[i, i]
-    return X
 
 
 @njit(cache=True)
@@ -230,59 +201,6 @@ def _quad(A, x):
             t += A[i, j] * x[j]
         s += x[i] * t
     return s
-
-
-@njit(cache=True)
-def jacobi_eigh(A, tol=1e-32):
-    """Eigen-decomposition of a small symmetric matrix by cyclic Jacobi rotations.
-
-    Returns ascending eigenvalues and the eigenvectors as columns. For the 3×3 and 4×4
-    matrices here it is several times faster than a LAPACK call from compiled code, and
-    accurate to the last digits for small eigenvalues.
-    """
-    n = A.shape[0]
-    a = A.copy()
-    v = np.eye(n)
-    for _ in range(30):
-        off = 0.0
-        diag = 0.0
-        for p in range(n):
-            diag += a[p, p] * a[p, p]
-            for q in range(p + 1, n):
-                off += a[p, q] * a[p, q]
-        if off <= tol * (diag + off):
-            break
-        for p in range(n - 1):
-            for q in range(p + 1, n):
-                apq = a[p, q]
-                if apq == 0.0:
-                    continue
-                theta = (a[q, q] - a[p, p]) / (2.0 * apq)
-                t = 1.0 / (abs(theta) + np.sqrt(theta * theta + 1.0))
-                if theta < 0:
-                    t = -t
-                c = 1.0 / np.sqrt(t * t + 1.0)
-                s = t * c
-                for k in range(n):
-                    akp = a[k, p]
-                    akq = a[k, q]
-                    a[k, p] = c * akp - s * akq
-                    a[k, q] = s * akp + c * akq
-                for k in range(n):
-                    apk = a[p, k]
-                    aqk = a[q, k]
-                    a[p, k] = c * apk - s * aqk
-                    a[q, k] = s * apk + c * aqk
-                for k in range(n):
-                    vkp = v[k, p]
-                    vkq = v[k, q]
-                    v[k, p] = c * vkp - s * vkq
-                    v[k, q] = s * vkp + c * vkq
-    w = np.empty(n)
-    for i in range(n):
-        w[i] = a[i, i]
-    order = np.argsort(w)
-    return w[order], v[:, order]
 
 
 @njit(cache=True)
@@ -570,17 +488,6 @@ def fit_moments(M, V, area, rank_tol=RANK_TOL, exact=True):
             kind = QUADRIC
         break
     return kind, best_error, plane_error, best
-
-
-@njit(cache=True)
-def translate_coefficients(a, origin):
-    """Coefficients of the same surface in coordinates relative to ``origin``.
-
-    ``a`` describes f in coordinates y = x − c; the result describes it in x − origin.
-    Since p(y) = p((x − origin) + (origin − c)) = T(origin − c) p(x − origin), the new
-    coefficients are T(origin − c)ᵀ a, here with ``origin`` given relative to c.
-    """
-    return shift_matrix(-origin).T @ a
 
 
 # ---------------------------------------------------------------------------------------

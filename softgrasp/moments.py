@@ -27,7 +27,6 @@ from ._kernels import (  # noqa: F401  (re-exported: the compiled parts of this 
     N_MONOMIALS,
     merge_moments,
     shift_matrix,
-    union_moments_about_first,
 )
 
 # Dunavant's 6-point rule, exact for polynomials of degree 4 on a triangle.

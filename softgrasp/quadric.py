@@ -25,9 +25,7 @@ from ._kernels import (  # noqa: F401  (re-exported: the compiled parts of this 
     RANK_TOL,
     fit_moments,
     homogeneous_matrix,
-    jacobi_eigh,
     shift_matrix,
-    translate_coefficients,
 )
 
 
