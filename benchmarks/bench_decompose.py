@@ -21,8 +21,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 from softgrasp import segmentation  # noqa: E402
-from softgrasp.mesh import load_mesh  # noqa: E402
 from softgrasp.objects import builtin_object  # noqa: E402
+from softgrasp.surface import load_mesh  # noqa: E402
 
 
 def timed_decompose(loaded):

@@ -3,7 +3,7 @@
 Run: .venv/bin/python benchmarks/bench_pointcloud.py [--repeat 2] [--object duck]
 
 Clouds are sampled uniformly from a built-in object's surface (mm) with 0.1 mm noise and
-no normals. "load" is everything :func:`softgrasp.pointcloud.load_cloud` does (outlier
+no normals. "load" is everything :func:`softgrasp.surface.load_cloud` does (outlier
 removal, normal estimation and orientation, noise estimate, Voronoi cells); "cluster" is
 :func:`softgrasp.segmentation.decompose` on the loaded cloud. The numba kernels are
 compiled (or loaded from cache) before any timing.
@@ -24,8 +24,8 @@ import numpy as np  # noqa: E402
 import trimesh  # noqa: E402
 
 from softgrasp.objects import builtin_object  # noqa: E402
-from softgrasp.pointcloud import load_cloud  # noqa: E402
 from softgrasp.segmentation import decompose  # noqa: E402
+from softgrasp.surface import load_cloud  # noqa: E402
 
 
 def main() -> None:

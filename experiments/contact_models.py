@@ -24,8 +24,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from softgrasp.compare import distinct_rows, ranking_agreement
 from softgrasp.sweep import run_sweep
-from softgrasp.sweep.analysis import distinct_grasps, groups, ranking_agreement, read_table
+from softgrasp.sweep.analysis import groups, read_table
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FIGURES = os.path.join(HERE, "..", "figures")
@@ -48,7 +49,7 @@ ok = np.flatnonzero(table["status"] == "ok")
 summary = []
 for (obj, depth, mu), rows in groups({k: table[k][ok] for k in table},
                                      ["object", "gripper.press_depth", "gripper.mu"]):
-    rows = distinct_grasps(table, ok[rows])
+    rows = distinct_rows(table, ok[rows])
     ours = table["epsilon"][rows]
     entry = {"object": obj, "press_depth_mm": depth, "mu": mu, "grasps": len(rows),
              "best_epsilon": float(np.max(ours)) if len(rows) else np.nan}
@@ -101,7 +102,7 @@ for s in ranked:
 # --- 4. Figure: values, ratios, and tau per object and depth ------------------------------
 objects = list(dict.fromkeys(table["object"][ok]))
 fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
-distinct = distinct_grasps(table, ok)
+distinct = distinct_rows(table, ok)
 surfaces = table["surface"][distinct]
 for surface, marker in (("ellipsoid", "o"), ("elliptic_cylinder", "s")):
     pick = distinct[surfaces == surface]

@@ -5,8 +5,9 @@ regions (all, and ellipsoids plus elliptic cylinders), the area-weighted mean fi
 and the best grasp. Stability: the best distinct grasp at each threshold is compared with
 the best at the reference threshold (the grid value nearest the object's default,
 (0.005 half-diagonal)^2): the distance between their grasp centres and whether they
-approach along the same line; and how many of the reference's top 3 grasps are still
-among the top 3 (same centre within 3 mm, approach within 10 degrees).
+approach from the same direction; and how many of the reference's top 3 grasps are still
+among the top 3 (the same grasp by `softgrasp.compare.same_grasp`: centre within 3 mm,
+approach direction and closing line within 10 degrees).
 
 Run:  .venv/bin/python experiments/decomposition_threshold.py [--executor process --workers 2]
 Writes figures/decomposition_threshold.png and figures/decomposition_threshold_summary.csv.
@@ -15,6 +16,7 @@ Writes figures/decomposition_threshold.png and figures/decomposition_threshold_s
 import argparse
 import csv
 import os
+from types import SimpleNamespace
 
 import matplotlib
 
@@ -22,10 +24,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from softgrasp.mesh import load_mesh
-from softgrasp.segmentation import DEFAULT_RELATIVE_THRESHOLD
+from softgrasp.compare import default_threshold, distinct_rows, same_grasp
+from softgrasp.surface import load_mesh
 from softgrasp.sweep import run_sweep
-from softgrasp.sweep.analysis import distinct_grasps, groups, read_table
+from softgrasp.sweep.analysis import groups, read_table
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FIGURES = os.path.join(HERE, "..", "figures")
@@ -46,18 +48,14 @@ table = read_table(os.path.join(args.out, "results.csv"))
 
 
 def top_grasps(object_name, threshold, k=TOP):
-    """Centres (k, 3), approach lines (k, 3) and epsilons of the k best distinct grasps."""
+    """The k best distinct grasps (centre, approach, closing in mm) and their epsilons."""
     rows = np.flatnonzero((table["object"] == object_name)
                           & (table["decomposition.threshold"] == threshold))
-    rows = distinct_grasps(table, rows[np.argsort(table["rank"][rows])])[:k]
-    centres = np.stack([table[f"position.{i}"][rows] for i in range(3)], axis=1)
-    approach = np.stack([table[f"approach.{i}"][rows] for i in range(3)], axis=1)
-    return centres, approach, table["epsilon"][rows]
-
-
-def same_grasp(c1, a1, c2, a2):
-    angle = np.degrees(np.arccos(np.clip(abs(a1 @ a2), 0, 1)))
-    return np.linalg.norm(c1 - c2) <= SAME_CENTRE_MM and angle <= SAME_APPROACH_DEG
+    rows = distinct_rows(table, rows[np.argsort(table["rank"][rows])])[:k]
+    grasps = [SimpleNamespace(**{name: np.array([table[f"{name}.{i}"][r] for i in range(3)])
+                                 for name in ("position", "approach", "closing")})
+              for r in rows]
+    return grasps, table["epsilon"][rows]
 
 
 # --- 2. Per object: regions, errors, best grasps against the reference threshold ------------
@@ -66,13 +64,11 @@ for (obj,), rows in groups(points, ["object"]):
     rows = rows[np.argsort(points["decomposition.threshold"][rows])]
     thresholds = points["decomposition.threshold"][rows]
     # The object's default threshold, from its size (as softgrasp.segmentation does).
-    vertices = load_mesh(obj).mesh.vertices * 1000.0
-    half_diagonal = 0.5 * np.linalg.norm(np.ptp(vertices, axis=0))
-    default = (DEFAULT_RELATIVE_THRESHOLD * half_diagonal) ** 2
+    default = default_threshold(load_mesh(obj)) * 1e6  # mm²
     reference = thresholds[np.argmin(np.abs(np.log(thresholds / default)))]
-    ref_c, ref_a, _ = top_grasps(obj, reference)
+    ref_grasps, _ = top_grasps(obj, reference)
     for i, t in zip(rows, thresholds, strict=True):
-        c, a, eps = top_grasps(obj, t)
+        grasps, eps = top_grasps(obj, t)
         entry = {"object": obj, "threshold_mm2": t, "rms_mm": np.sqrt(t),
                  "default_threshold_mm2": default, "reference": t == reference,
                  "regions": points["regions"][i],
@@ -80,13 +76,14 @@ for (obj,), rows in groups(points, ["object"]):
                  "fit_error_mean_mm2": points["fit_error_mean"][i],
                  "ok": points["n_ok"][i], "best_epsilon": eps[0] if len(eps) else np.nan,
                  "best_shift_mm": np.nan, "best_same_approach": np.nan, "top3_kept": np.nan}
-        if len(eps) and len(ref_c):
-            entry["best_shift_mm"] = float(np.linalg.norm(c[0] - ref_c[0]))
-            entry["best_same_approach"] = float(abs(a[0] @ ref_a[0]) > np.cos(
+        if len(eps) and ref_grasps:
+            best, ref_best = grasps[0], ref_grasps[0]
+            entry["best_shift_mm"] = float(np.linalg.norm(best.position - ref_best.position))
+            entry["best_same_approach"] = float(best.approach @ ref_best.approach > np.cos(
                 np.radians(SAME_APPROACH_DEG)))
             entry["top3_kept"] = sum(
-                any(same_grasp(rc, ra, cc, ca) for cc, ca in zip(c, a, strict=True))
-                for rc, ra in zip(ref_c, ref_a, strict=True))
+                any(same_grasp(r, g, SAME_CENTRE_MM, SAME_APPROACH_DEG) for g in grasps)
+                for r in ref_grasps)
         summary.append(entry)
 
 with open(os.path.join(FIGURES, f"{args.prefix}_summary.csv"), "w", newline="") as fh:

@@ -19,8 +19,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from softgrasp.compare import distinct_rows
 from softgrasp.sweep import run_sweep
-from softgrasp.sweep.analysis import distinct_grasps, groups, read_table
+from softgrasp.sweep.analysis import groups, read_table
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FIGURES = os.path.join(HERE, "..", "figures")
@@ -41,7 +42,7 @@ table = read_table(os.path.join(args.out, "results.csv"))
 summary = []
 keys = ["object", "gripper.pad_width", "gripper.pad_height", "gripper.press_depth"]
 for (obj, width, height, depth), rows in groups(table, keys):
-    rows = distinct_grasps(table, rows)
+    rows = distinct_rows(table, rows)
     clipped = np.concatenate([table[f"contacts.{i}.clipped"][rows] == "True" for i in (0, 1)])
     en = np.concatenate([table[f"contacts.{i}.en"][rows] for i in (0, 1)])
     area = np.concatenate([table[f"contacts.{i}.area"][rows] for i in (0, 1)])

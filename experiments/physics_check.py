@@ -32,9 +32,9 @@ import time
 import numpy as np
 
 from softgrasp.gripper import DEFAULT_GRIPPER
-from softgrasp.plan_report import plan_to_dict
 from softgrasp.planner import plan
-from softgrasp.simulate import SimSettings, grasp_from_plan, run_tests
+from softgrasp.shapes import GRASPABLE_TYPES
+from softgrasp.simulate import SimSettings, grasp_from_candidate, run_tests
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--pieces", choices=("mesh", "probe", "both"), default="both")
@@ -51,7 +51,7 @@ HAVE_PYBULLET = importlib.util.find_spec("pybullet_data") is not None
 DUCK = "pybullet_duck" if HAVE_PYBULLET else "duck"
 OBJECTS = [DUCK] + (["duck"] if DUCK != "duck" else []) + [
     "seasoning_bottle", "sake_bottle", "snack_bottle", "pet_bottle"]
-THRESHOLDS = {"pybullet_duck": 1.3**2}  # mm², a mean squared distance
+THRESHOLDS = {"pybullet_duck": (1.3e-3) ** 2}  # m², a mean squared distance (1.3 mm RMS)
 
 
 def targets_of(name, segmentation):
@@ -60,8 +60,7 @@ def targets_of(name, segmentation):
         return ellipsoids[:2]
     if name in ("seasoning_bottle", "sake_bottle"):
         return ellipsoids[:1]
-    return [s.id for s in segmentation.segments
-            if s.type in ("ellipsoid", "elliptic_cylinder")]
+    return [s.id for s in segmentation.segments if s.type in GRASPABLE_TYPES]
 
 
 # --- 2. Plan, rebuild and test every ok candidate -------------------------------------
@@ -73,12 +72,12 @@ for name in OBJECTS:
     first = plan(name, gripper=GRIPPER, targets=[], threshold=THRESHOLDS.get(name))
     result = plan(first.segmentation, gripper=GRIPPER,
                   targets=targets_of(name, first.segmentation))
-    data = plan_to_dict(result)
     planned = time.perf_counter() - t0
     ranked = result.ranked[: args.limit] if args.limit else result.ranked
     for candidate in ranked:
         for pieces in PIECES:
-            grasp = grasp_from_plan(data, candidate.rank, pieces, mesh=result.loaded)
+            grasp = grasp_from_candidate(candidate, result.surface, result.gripper,
+                                         result.object, result.settings, pieces)
             for test in run_tests(grasp, settings=settings):
                 d = test.details
                 at_contacts = d.get("predicted_at_mujoco_contacts", np.nan)

@@ -27,19 +27,18 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import os
 import time
 
 import numpy as np
 import trimesh
-from scipy.stats import kendalltau
 
-from softgrasp.mesh import load_mesh
+from softgrasp.compare import kendall_tau, match_grasps, same_grasp
 from softgrasp.objects import builtin_object
 from softgrasp.planner import plan
-from softgrasp.pointcloud import load_cloud
-from softgrasp.views import render_view
+from softgrasp.shapes import GRASPABLE_TYPES
+from softgrasp.surface import load_cloud, load_mesh
+from softgrasp.surface.views import render_view
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--objects", nargs="+", default=["duck", "seasoning_bottle", "pet_bottle"])
@@ -61,7 +60,7 @@ start = time.perf_counter()
 def graspable(segmentation, min_share=0.05):
     total = sum(s.area for s in segmentation.segments)
     return [s for s in segmentation.segments
-            if s.type in ("ellipsoid", "elliptic_cylinder") and s.area >= min_share * total]
+            if s.type in GRASPABLE_TYPES and s.area >= min_share * total]
 
 
 def semi_axis_errors(reference, result, size):
@@ -80,27 +79,14 @@ def semi_axis_errors(reference, result, size):
 
 def ranking_agreement(reference, result, size):
     ref_ok = [c for c in reference.candidates if c.status == "ok"]
-    pairs = []
-    for c in (c for c in result.candidates if c.status == "ok"):
-        best = None
-        for r in ref_ok:
-            if (c.approach @ r.approach > math.cos(math.radians(15))
-                    and abs(c.closing @ r.closing) > math.cos(math.radians(15))
-                    and np.linalg.norm(c.position - r.position) < 0.1 * size):
-                best = r
-                break
-        if best is not None:
-            pairs.append((best.quality.epsilon, c.quality.epsilon))
-    ref_eps, cloud_eps = np.array(pairs).T if pairs else ([], [])
-    tau = kendalltau(ref_eps, cloud_eps).statistic if len(pairs) >= 3 else float("nan")
+    cloud_ok = [c for c in result.candidates if c.status == "ok"]
+    pairs = match_grasps(ref_ok, cloud_ok, 0.1 * size, angle_deg=15.0)
+    eps = [(r.quality.epsilon.value, c.quality.epsilon.value) for r, c in pairs]
+    tau = kendall_tau(*np.array(eps).T)[0] if len(eps) >= 3 else float("nan")
     top = result.ranked[0] if result.ranked else None
     top_hit = float("nan")
     if top is not None and reference.ranked:
-        top_hit = float(any(
-            top.approach @ r.approach > math.cos(math.radians(15))
-            and abs(top.closing @ r.closing) > math.cos(math.radians(15))
-            and np.linalg.norm(top.position - r.position) < 0.1 * size
-            for r in reference.ranked[:3]))
+        top_hit = float(any(same_grasp(r, top, 0.1 * size, 15.0) for r in reference.ranked[:3]))
     return tau, top_hit, len(pairs)
 
 
@@ -123,7 +109,7 @@ for name in args.objects:
             cloud = load_cloud(points, units="mm")
         else:
             rendered = render_view(mesh, units="mm", azimuth=30.0, elevation=25.0,
-                                   noise=noise, seed=seed, resolution=(240, 180))
+                                   noise=noise * 1e-3, seed=seed, resolution=(240, 180))
             cloud = rendered.to_cloud()
         t0 = time.perf_counter()
         result = plan(cloud)

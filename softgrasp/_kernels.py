@@ -790,3 +790,112 @@ def run(hk, ht, hl, hi, hj, pool_n, pool_b, start, count, parent, stamp, slot,
     counters[2] = size
     counters[3] = pool_size
     return RUN_FINISHED
+
+
+# ---------------------------------------------------------------------------------------
+# Tangent-plane Voronoi cells of a point cloud (softgrasp.surface.cloud_elements)
+# ---------------------------------------------------------------------------------------
+
+_CIRCLE_SIDES = 32
+
+
+@njit(cache=True)
+def tangent_cells(points, normals, rows, neighbors, radius, skip_dot):
+    """Cells of the points ``rows`` (one row of ``neighbors`` and ``radius`` each)."""
+    n, k = neighbors.shape
+    area = np.zeros(n)
+    perimeter = np.zeros(n)
+    open_cell = np.zeros(n, dtype=np.bool_)
+    out_j = np.full((n, k), -1, dtype=np.int64)
+    out_len = np.zeros((n, k))
+    cap = _CIRCLE_SIDES + 2 * k + 8
+    px = np.empty(cap)
+    py = np.empty(cap)
+    plab = np.empty(cap, dtype=np.int64)
+    qx = np.empty(cap)
+    qy = np.empty(cap)
+    qlab = np.empty(cap, dtype=np.int64)
+    for i in range(n):
+        pi = rows[i]
+        nx, ny, nz = normals[pi, 0], normals[pi, 1], normals[pi, 2]
+        # Tangent basis: t1 = n x e (e the axis least aligned with n), t2 = n x t1.
+        ax, ay, az = abs(nx), abs(ny), abs(nz)
+        if ax <= ay and ax <= az:
+            ex, ey, ez = 1.0, 0.0, 0.0
+        elif ay <= az:
+            ex, ey, ez = 0.0, 1.0, 0.0
+        else:
+            ex, ey, ez = 0.0, 0.0, 1.0
+        t1x, t1y, t1z = ny * ez - nz * ey, nz * ex - nx * ez, nx * ey - ny * ex
+        s = np.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+        t1x, t1y, t1z = t1x / s, t1y / s, t1z / s
+        t2x, t2y, t2z = ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
+        r = radius[i]
+        m = _CIRCLE_SIDES
+        for c in range(m):
+            ang = 2.0 * np.pi * c / m
+            px[c] = r * np.cos(ang)
+            py[c] = r * np.sin(ang)
+            plab[c] = -1
+        for slot in range(k):
+            j = neighbors[i, slot]
+            if j == pi or j < 0:
+                continue
+            if nx * normals[j, 0] + ny * normals[j, 1] + nz * normals[j, 2] < skip_dot:
+                continue
+            dx = points[j, 0] - points[pi, 0]
+            dy = points[j, 1] - points[pi, 1]
+            dz = points[j, 2] - points[pi, 2]
+            u = dx * t1x + dy * t1y + dz * t1z
+            v = dx * t2x + dy * t2y + dz * t2z
+            h = 0.5 * (u * u + v * v)
+            if h <= 1e-24 * r * r + 1e-300:
+                continue
+            # Keep the part x·(u, v) <= h (Sutherland-Hodgman on one half-plane).
+            cnt = 0
+            for a in range(m):
+                b = a + 1 if a + 1 < m else 0
+                fa = px[a] * u + py[a] * v - h
+                fb = px[b] * u + py[b] * v - h
+                if fa <= 0.0:
+                    qx[cnt] = px[a]
+                    qy[cnt] = py[a]
+                    qlab[cnt] = plab[a]
+                    cnt += 1
+                    if fb > 0.0:
+                        t = fa / (fa - fb)
+                        qx[cnt] = px[a] + t * (px[b] - px[a])
+                        qy[cnt] = py[a] + t * (py[b] - py[a])
+                        qlab[cnt] = slot  # the edge from here runs along the bisector
+                        cnt += 1
+                elif fb <= 0.0:
+                    t = fa / (fa - fb)
+                    qx[cnt] = px[a] + t * (px[b] - px[a])
+                    qy[cnt] = py[a] + t * (py[b] - py[a])
+                    qlab[cnt] = plab[a]
+                    cnt += 1
+            if cnt < 3:
+                m = 0
+                break
+            for c in range(cnt):
+                px[c] = qx[c]
+                py[c] = qy[c]
+                plab[c] = qlab[c]
+            m = cnt
+        acc = 0.0
+        per = 0.0
+        for a in range(m):
+            b = a + 1 if a + 1 < m else 0
+            acc += px[a] * py[b] - px[b] * py[a]
+            length = np.sqrt((px[b] - px[a]) ** 2 + (py[b] - py[a]) ** 2)
+            per += length
+            lab = plab[a]
+            if lab >= 0:
+                out_j[i, lab] = neighbors[i, lab]
+                out_len[i, lab] += length
+            else:
+                open_cell[i] = True
+        area[i] = 0.5 * acc
+        perimeter[i] = per
+    return area, perimeter, out_j, out_len, open_cell
+

@@ -9,10 +9,11 @@ traceback.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from . import __version__
-from .mesh import UNITS_TO_METRES
+from .units import UNITS_TO_METRES, unit_scale
 
 
 def _add_units(p: argparse.ArgumentParser) -> None:
@@ -29,7 +30,7 @@ _INPUT_HELP = ("mesh file (OBJ, STL, PLY, OFF, GLB/GLTF), point cloud (PCD, XYZ,
 
 
 def _add_cloud_options(p: argparse.ArgumentParser, reconstruct: bool = False) -> None:
-    """Options of the point-cloud steps (softgrasp.pointcloud.CloudOptions); meshes ignore
+    """Options of the point-cloud steps (softgrasp.surface.CloudSettings); meshes ignore
     them."""
     g = p.add_argument_group("point clouds", "used when the input is a point cloud")
     g.add_argument("--voxel-size", type=float, default=None, metavar="L",
@@ -55,15 +56,27 @@ def _add_cloud_options(p: argparse.ArgumentParser, reconstruct: bool = False) ->
 
 
 def _load_input(args):
-    """The input as a LoadedMesh or, for cloud files, a LoadedCloud with the CLI's options."""
-    from .pointcloud import CloudOptions, load_surface
+    """The input as a surface (a cloud file read with the CLI's cloud options), loaded once.
 
-    options = CloudOptions(
-        voxel_size=args.voxel_size, outlier_neighbors=args.outlier_neighbors,
+    Lengths given on the command line are in the input's units; the cloud's voxel size is
+    converted to metres here, with the units a cloud file is read in (default m).
+    """
+    from .surface import CloudSettings, load_surface
+
+    voxel = args.voxel_size
+    if voxel is not None:
+        voxel = voxel * unit_scale(args.units or "m")
+    settings = CloudSettings(
+        voxel_size=voxel, outlier_neighbors=args.outlier_neighbors,
         outlier_std=args.outlier_std, normal_neighbors=args.normal_neighbors,
         drop_nonfinite=args.drop_nonfinite,
         reconstruct=getattr(args, "reconstruct", "none"))
-    return load_surface(args.input, args.units, options)
+    return load_surface(args.input, args.units, settings)
+
+
+def _area(value, surface):
+    """A command-line area (input units²) in m², or None."""
+    return None if value is None else value * surface.scale**2
 
 
 def add_decompose(sub) -> None:
@@ -93,62 +106,46 @@ def add_decompose(sub) -> None:
 
 
 def run_decompose(args) -> int:
-    from .report import check_writable, segmentation_to_dict, write_json
+    from .outputs import check_writable, write_json
+    from .report import segmentation_to_dict
     from .segmentation import decompose
 
     outputs = [p for p in (args.json, args.figure, args.colored_mesh) if p]
     for path in outputs:  # before the work, so a mistake costs nothing
         check_writable(path, args.force)
-    loaded = _load_input(args)
-    result = decompose(loaded, threshold=args.threshold, progress=not args.quiet)
-    data = segmentation_to_dict(result)
-    cloud = data["mesh"].get("kind") == "point_cloud"
+    surface = _load_input(args)
+    result = decompose(surface, threshold=_area(args.threshold, surface),
+                       progress=not args.quiet)
     if args.json:
-        write_json(data, args.json, overwrite=args.force)
+        write_json(segmentation_to_dict(result), args.json, overwrite=args.force)
     if args.figure:
         from .viz import plot_segmentation
 
         plot_segmentation(result, args.figure)
     if args.colored_mesh:
-        from .pointcloud import export_colored_cloud
-        from .viz import export_colored_mesh
+        from .viz import export_colored
 
-        (export_colored_cloud if cloud else export_colored_mesh)(result, args.colored_mesh)
+        export_colored(result, args.colored_mesh)
     if not args.quiet:
-        _print_segments(data)
+        _print_segments(result)
         for path in outputs:
             print(f"wrote {path}")
     return 0
 
 
-def _print_segments(data: dict, limit: int = 12) -> None:
-    u = data["units"]
-    m = data["mesh"]
-    cloud = m.get("kind") == "point_cloud"
-    if cloud:
-        steps = "; ".join(
-            f"{st['step']}" + (f" -{st['removed']}" if "removed" in st else "")
-            for st in m["steps"])
-        print(f"{data['source']}: {m['points']} of {m['points_read']} points ({steps}); "
-              f"noise ~{m['noise_estimate']:.3g} {u}; threshold {data['threshold']:.4g} {u}^2")
-    else:
-        print(
-            f"{data['source']}: {m['faces']} faces ({m['merged_vertices']} vertices merged, "
-            f"{m['dropped_degenerate_faces']} degenerate and {m['dropped_duplicate_faces']} "
-            f"duplicate faces dropped); threshold {data['threshold']:.4g} {u}^2"
-        )
-    count = "point_count" if cloud else "face_count"
-    print(f"{len(data['segments'])} regions; lengths in {u}")
-    print(f"{'id':>4} {'type':<26} {'points' if cloud else 'faces':>7} {'area':>10} "
+def _print_segments(result, limit: int = 12) -> None:
+    surface = result.surface
+    u, k = surface.units, 1.0 / surface.scale
+    print(f"{surface.describe()}; threshold {result.threshold * k * k:.4g} {u}^2")
+    print(f"{len(result.segments)} regions; lengths in {u}")
+    print(f"{'id':>4} {'type':<26} {surface.element_name:>7} {'area':>10} "
           f"{'rms err':>9}  semi-axes")
-    for s in data["segments"][:limit]:
-        semi = ", ".join("-" if v is None else f"{v:.2f}" for v in s["semi_axes"])
-        print(
-            f"{s['id']:>4} {s['type']:<26} {s[count]:>7} {s['area']:>10.4g} "
-            f"{s['rms_error']:>9.3g}  {semi}"
-        )
-    if len(data["segments"]) > limit:
-        print(f"   ... {len(data['segments']) - limit} more in the JSON")
+    for s in result.segments[:limit]:
+        semi = ", ".join("-" if not math.isfinite(v) else f"{v * k:.2f}" for v in s.semi_axes)
+        print(f"{s.id:>4} {s.type:<26} {s.element_count:>7} {s.area * k * k:>10.4g} "
+              f"{s.rms_error * k:>9.3g}  {semi}")
+    if len(result.segments) > limit:
+        print(f"   ... {len(result.segments) - limit} more in the JSON")
 
 
 def add_plan(sub) -> None:
@@ -187,24 +184,27 @@ def add_plan(sub) -> None:
 
 def run_plan(args) -> int:
     from .gripper import DEFAULT_GRIPPER, load_gripper
-    from .plan_report import plan_to_dict, plot_plan
+    from .outputs import check_writable, write_json
+    from .plan_json import plan_to_dict
     from .planner import PlanSettings, plan
-    from .report import check_writable, write_json
 
     if args.top < 1:
         raise ValueError(f"--top: must be at least 1, got {args.top}")
     outputs = [p for p in (args.json, args.figure) if p]
     for path in outputs:
         check_writable(path, args.force)
-    loaded = _load_input(args)
-    gripper = load_gripper(args.gripper, loaded.units) if args.gripper else DEFAULT_GRIPPER
-    result = plan(loaded, gripper=gripper, mu=args.mu, depth=args.depth,
-                  threshold=args.threshold, settings=PlanSettings(density=args.density),
-                  progress=not args.quiet)
+    surface = _load_input(args)
+    gripper = load_gripper(args.gripper, surface.units) if args.gripper else DEFAULT_GRIPPER
+    depth = None if args.depth is None else args.depth * surface.scale
+    result = plan(surface, gripper=gripper, mu=args.mu, depth=depth,
+                  threshold=_area(args.threshold, surface),
+                  settings=PlanSettings(density=args.density), progress=not args.quiet)
     data = plan_to_dict(result)
     if args.json:
         write_json(data, args.json, overwrite=args.force)
     if args.figure:
+        from .plan_figures import plot_plan
+
         plot_plan(result, args.figure, top=min(args.top, 3))
     if not args.quiet:
         _print_plan(data, args.top)
@@ -269,14 +269,22 @@ def add_view(sub) -> None:
 
 
 def run_view(args) -> int:
-    from .report import check_writable
-    from .views import render_view
+    from .outputs import check_writable
+    from .surface import load_mesh
+    from .surface.views import render_view
 
     check_writable(args.out, args.force)
-    view = render_view(args.input, camera=args.camera, target=args.target, units=args.units,
+    mesh = load_mesh(args.input, args.units)
+    s = mesh.scale
+
+    def metres(value):
+        return None if value is None else (value * s if isinstance(value, float)
+                                           else [v * s for v in value])
+
+    view = render_view(mesh, camera=metres(args.camera), target=metres(args.target),
                        azimuth=args.azimuth, elevation=args.elevation,
-                       distance=args.distance, noise=args.noise, seed=args.seed,
-                       resolution=tuple(args.resolution))
+                       distance=metres(args.distance), noise=metres(args.noise),
+                       seed=args.seed, resolution=tuple(args.resolution))
     view.save(args.out, with_normals=args.normals)
     if not args.quiet:
         k = 1.0 / view.scale
@@ -400,7 +408,7 @@ def add_simulate(sub) -> None:
 
 
 def run_simulate(args) -> int:
-    from .report import check_writable, write_json
+    from .outputs import check_writable, write_json
 
     if args.json:
         check_writable(args.json, args.force)

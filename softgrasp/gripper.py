@@ -36,14 +36,14 @@ the finger roots, centred between the fingers.
 from __future__ import annotations
 
 import dataclasses
-import math
 import os
 import tomllib
 from dataclasses import dataclass
 
 import numpy as np
 
-from .mesh import unit_scale
+from .parameters import check_parameters, parameter
+from .units import factor, si_factor, unit_of, unit_scale
 
 __all__ = ["DEFAULT_GRIPPER", "Gripper", "GripperError", "gripper_boxes", "load_gripper"]
 
@@ -52,9 +52,8 @@ class GripperError(ValueError):
     """A gripper description that cannot be used; the message names the field."""
 
 
-# Fields that a TOML file may leave out, and their defaults (metres or no unit).
-_OPTIONAL = {"press_depth": 0.002, "mu": 0.5, "min_contact_radius": 0.005}
-_UNITLESS = ("mu",)
+# Fields that a TOML file may leave out (their defaults are the dataclass's).
+_OPTIONAL = ("press_depth", "mu", "min_contact_radius")
 
 
 @dataclass(frozen=True)
@@ -90,32 +89,34 @@ class Gripper:
         ``1 / min_contact_radius`` is ``"too_sharp"`` (paper Sec. III and V).
     """
 
-    max_opening: float = 0.085
-    pad_width: float = 0.022
-    pad_height: float = 0.038
-    pad_thickness: float = 0.006
-    finger_thickness: float = 0.008
-    finger_length: float = 0.060
-    palm_width: float = 0.120
-    palm_depth: float = 0.040
-    palm_height: float = 0.040
-    press_depth: float = 0.002
-    mu: float = 0.5
-    min_contact_radius: float = 0.005
+    max_opening: float = parameter(0.085, unit="length", minimum=0.0, strict=True,
+                                   sweep="gripper", doc="largest distance between the pad faces")
+    pad_width: float = parameter(0.022, unit="length", minimum=0.0, strict=True,
+                                 sweep="gripper", doc="pad side across the finger")
+    pad_height: float = parameter(0.038, unit="length", minimum=0.0, strict=True,
+                                  sweep="gripper", doc="pad side along the finger")
+    pad_thickness: float = parameter(0.006, unit="length", minimum=0.0, strict=True,
+                                     sweep="gripper", doc="soft layer; exceeds press_depth")
+    finger_thickness: float = parameter(0.008, unit="length", minimum=0.0, strict=True,
+                                        sweep="gripper", doc="rigid finger behind each pad")
+    finger_length: float = parameter(0.060, unit="length", minimum=0.0, strict=True,
+                                     sweep="gripper", doc="fingertip to palm")
+    palm_width: float = parameter(0.120, unit="length", minimum=0.0, strict=True,
+                                  sweep="gripper", doc="palm along the closing direction")
+    palm_depth: float = parameter(0.040, unit="length", minimum=0.0, strict=True,
+                                  sweep="gripper", doc="palm across the fingers")
+    palm_height: float = parameter(0.040, unit="length", minimum=0.0, strict=True,
+                                   sweep="gripper", doc="palm along the approach direction")
+    press_depth: float = parameter(0.002, unit="length", minimum=0.0, strict=True,
+                                   sweep="gripper", doc="press past touching")
+    mu: float = parameter(0.5, minimum=0.0, sweep="gripper",
+                          doc="friction coefficient between pad and object")
+    min_contact_radius: float = parameter(0.005, unit="length", minimum=0.0, strict=True,
+                                          sweep="gripper",
+                                          doc="sharper contacts are too_sharp")
 
     def __post_init__(self):
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
-                                                                 np.integer)):
-                raise GripperError(f"gripper field {f.name!r}: must be a number, got {value!r}")
-            value = float(value)
-            if not math.isfinite(value):
-                raise GripperError(f"gripper field {f.name!r}: must be finite, got {value!r}")
-            if value < 0 or (value == 0 and f.name != "mu"):
-                kind = "non-negative" if f.name == "mu" else "positive"
-                raise GripperError(f"gripper field {f.name!r}: must be {kind}, got {value!r}")
-            object.__setattr__(self, f.name, value)
+        check_parameters(self, GripperError, label="gripper field '{name}'")
         if self.pad_thickness <= self.press_depth:
             raise GripperError(
                 f"gripper field 'pad_thickness': must exceed press_depth "
@@ -140,9 +141,7 @@ class Gripper:
 
     def to_dict(self, metres_per_unit: float = 1.0) -> dict:
         """Fields as plain floats, lengths in units of ``metres_per_unit`` metres."""
-        k = 1.0 / metres_per_unit
-        return {f.name: (getattr(self, f.name) if f.name in _UNITLESS
-                         else getattr(self, f.name) * k)
+        return {f.name: getattr(self, f.name) * factor(unit_of(f), metres_per_unit)
                 for f in dataclasses.fields(self)}
 
 
@@ -185,7 +184,8 @@ def gripper_from_dict(data: dict, units: str = "m", source: str = "gripper") -> 
         scale = unit_scale(units)
     except ValueError as exc:
         raise GripperError(f"{source}: field 'units': {exc}") from None
-    names = [f.name for f in dataclasses.fields(Gripper)]
+    fields = {f.name: f for f in dataclasses.fields(Gripper)}
+    names = list(fields)
     unknown = sorted(set(data) - set(names))
     if unknown:
         raise GripperError(f"{source}: unknown gripper field {unknown[0]!r}; "
@@ -198,7 +198,7 @@ def gripper_from_dict(data: dict, units: str = "m", source: str = "gripper") -> 
         if value < 0:
             raise GripperError(f"{source}: gripper field {name!r}: must not be negative, "
                                f"got {value!r}")
-        values[name] = float(value) if name in _UNITLESS else float(value) * scale
+        values[name] = float(value) * si_factor(unit_of(fields[name]), scale)
     missing = [n for n in names if n not in data and n not in _OPTIONAL]
     if missing:
         raise GripperError(f"{source}: missing gripper field {missing[0]!r} "

@@ -29,11 +29,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .quadric import ELLIPSOID, ELLIPTIC_CYLINDER
+from .shapes import ELLIPSOID, ELLIPTIC_CYLINDER, GRASPABLE_TYPES
 
 __all__ = ["GRASPABLE_TYPES", "Posture", "postures_for_segment", "generate_postures"]
-
-GRASPABLE_TYPES = (ELLIPSOID, ELLIPTIC_CYLINDER)
 CYLINDER_HEIGHTS = (0.0, 0.25, -0.25)  # fractions of l: middle, upper, lower (Sec. V-B)
 
 

@@ -27,6 +27,7 @@ from ._kernels import (  # noqa: F401  (re-exported: the compiled parts of this 
     homogeneous_matrix,
     shift_matrix,
 )
+from .shapes import ELLIPSOID, ELLIPTIC_CYLINDER, PLANE_TYPE
 
 
 def transform_coefficients(a: np.ndarray, offset: np.ndarray, scale: float) -> np.ndarray:
@@ -47,9 +48,6 @@ def transform_coefficients(a: np.ndarray, offset: np.ndarray, scale: float) -> n
 # Canonical form and surface type
 # ---------------------------------------------------------------------------------------
 
-ELLIPSOID = "ellipsoid"
-ELLIPTIC_CYLINDER = "elliptic_cylinder"
-PLANE_TYPE = "plane"
 
 
 @dataclass(frozen=True)
@@ -139,55 +137,86 @@ def classify_quadric(
     keep = ~flat
     shift = np.zeros(3)
     shift[keep] = -beta[keep] / (2 * lam[keep])
-    const = f_c - np.sum(lam[keep] * shift[keep] ** 2)
-    linear = flat & (np.abs(beta) * np.sqrt(extent2) > tol)
-    kept = np.where(keep)[0]
-    flat_axes = np.where(flat)[0]
-    center = centroid + R @ shift
-
-    if len(flat_axes) == 0:
-        if abs(const) <= flat_tol * np.max(np.abs(lam) * extent2):
-            kind = "cone" if (lam > 0).any() and (lam < 0).any() else "degenerate"
-            axes = _right_handed(R.T[np.argsort(-np.abs(lam))])
-            return QuadricShape(kind, center, axes, nan3, nan3)
-        uvw = lam / -const
-        kind = {3: ELLIPSOID, 2: "hyperboloid_of_one_sheet", 1: "hyperboloid_of_two_sheets",
-                0: "imaginary"}[int((uvw > 0).sum())]
-        semi = 1.0 / np.sqrt(np.abs(uvw))
-        order = np.argsort(semi)
-        return QuadricShape(kind, center, _right_handed(R.T[order]), uvw[order], semi[order])
-
-    if len(flat_axes) == 1:
-        k = flat_axes[0]
-        l2 = lam[kept]
-        if linear[k]:
-            kind = "elliptic_paraboloid" if l2[0] * l2[1] > 0 else "hyperbolic_paraboloid"
-            vertex = centroid + R @ shift + R[:, k] * (-const / beta[k])
-            order = kept[np.argsort(-np.abs(l2))]
-            axes = _right_handed(np.vstack([R.T[order], R.T[k]]))
-            return QuadricShape(kind, vertex, axes, nan3, nan3)
-        # A cylinder's centre: on its axis, halfway along the region's extent.
-        center = center + R[:, k] * 0.5 * (y[:, k].min() + y[:, k].max())
-        if abs(const) <= flat_tol * np.max(np.abs(l2) * extent2[kept]):
-            return QuadricShape("degenerate", center, _right_handed(R.T), nan3, nan3)
-        uv = l2 / -const
-        kind = {2: ELLIPTIC_CYLINDER, 1: "hyperbolic_cylinder", 0: "imaginary"}[
-            int((uv > 0).sum())
-        ]
-        semi2 = 1.0 / np.sqrt(np.abs(uv))
-        o = np.argsort(semi2)
-        axes = _right_handed(np.vstack([R.T[kept[o]], R.T[k]]))
-        return QuadricShape(kind, center, axes, np.append(uv[o], 0.0), np.append(semi2[o], np.nan))
-
-    if len(flat_axes) == 2 and linear.any():
-        k = kept[0]
-        axes = _right_handed(np.vstack([R.T[k], R.T[flat_axes]]))
-        return QuadricShape("parabolic_cylinder", center, axes, nan3, nan3)
-    if len(flat_axes) == 2:
-        return QuadricShape("degenerate", center, _right_handed(R.T), nan3, nan3)
+    form = _Canonical(lam=lam, R=R, y=y, extent2=extent2, beta=beta, flat=flat,
+                      linear=flat & (np.abs(beta) * np.sqrt(extent2) > tol),
+                      const=f_c - np.sum(lam[keep] * shift[keep] ** 2),
+                      centroid=centroid, center=centroid + R @ shift, flat_tol=flat_tol)
+    n_flat = int(flat.sum())
+    if n_flat == 0:
+        return _central_shape(form)
+    if n_flat == 1:
+        return _one_flat_axis_shape(form, shift)
+    if n_flat == 2:
+        kept, flat_axes = np.where(keep)[0], np.where(flat)[0]
+        if form.linear.any():
+            axes = _right_handed(np.vstack([R.T[kept[0]], R.T[flat_axes]]))
+            return QuadricShape("parabolic_cylinder", form.center, axes, nan3, nan3)
+        return QuadricShape("degenerate", form.center, _right_handed(R.T), nan3, nan3)
     # Every curvature negligible over the region: a plane for every practical purpose.
     g_c = 2 * A @ centroid + b
     return QuadricShape(PLANE_TYPE, centroid, _plane_frame(g_c), nan3, nan3)
+
+
+@dataclass(frozen=True)
+class _Canonical:
+    """The eigen-decomposition of a quadric over a region, and which axes are flat there."""
+
+    lam: np.ndarray
+    R: np.ndarray
+    y: np.ndarray
+    extent2: np.ndarray
+    beta: np.ndarray
+    flat: np.ndarray
+    linear: np.ndarray
+    const: float
+    centroid: np.ndarray
+    center: np.ndarray
+    flat_tol: float
+
+
+def _central_shape(form: _Canonical) -> QuadricShape:
+    """No flat axis: an ellipsoid, a hyperboloid, a cone (or nothing real)."""
+    nan3 = np.full(3, np.nan)
+    lam, R, const = form.lam, form.R, form.const
+    if abs(const) <= form.flat_tol * np.max(np.abs(lam) * form.extent2):
+        kind = "cone" if (lam > 0).any() and (lam < 0).any() else "degenerate"
+        axes = _right_handed(R.T[np.argsort(-np.abs(lam))])
+        return QuadricShape(kind, form.center, axes, nan3, nan3)
+    uvw = lam / -const
+    kind = {3: ELLIPSOID, 2: "hyperboloid_of_one_sheet", 1: "hyperboloid_of_two_sheets",
+            0: "imaginary"}[int((uvw > 0).sum())]
+    semi = 1.0 / np.sqrt(np.abs(uvw))
+    order = np.argsort(semi)
+    return QuadricShape(kind, form.center, _right_handed(R.T[order]), uvw[order], semi[order])
+
+
+def _one_flat_axis_shape(form: _Canonical, shift: np.ndarray) -> QuadricShape:
+    """One flat axis: a paraboloid when the quadric varies linearly along it, else a
+    cylinder (elliptic or hyperbolic)."""
+    nan3 = np.full(3, np.nan)
+    R = form.R
+    kept = np.where(~form.flat)[0]
+    k = int(np.where(form.flat)[0][0])
+    l2 = form.lam[kept]
+    if form.linear[k]:
+        kind = "elliptic_paraboloid" if l2[0] * l2[1] > 0 else "hyperbolic_paraboloid"
+        vertex = form.centroid + R @ shift + R[:, k] * (-form.const / form.beta[k])
+        order = kept[np.argsort(-np.abs(l2))]
+        axes = _right_handed(np.vstack([R.T[order], R.T[k]]))
+        return QuadricShape(kind, vertex, axes, nan3, nan3)
+    # A cylinder's centre: on its axis, halfway along the region's extent.
+    y = form.y
+    center = form.center + R[:, k] * 0.5 * (y[:, k].min() + y[:, k].max())
+    if abs(form.const) <= form.flat_tol * np.max(np.abs(l2) * form.extent2[kept]):
+        return QuadricShape("degenerate", center, _right_handed(R.T), nan3, nan3)
+    uv = l2 / -form.const
+    kind = {2: ELLIPTIC_CYLINDER, 1: "hyperbolic_cylinder", 0: "imaginary"}[
+        int((uv > 0).sum())
+    ]
+    semi2 = 1.0 / np.sqrt(np.abs(uv))
+    o = np.argsort(semi2)
+    axes = _right_handed(np.vstack([R.T[kept[o]], R.T[k]]))
+    return QuadricShape(kind, center, axes, np.append(uv[o], 0.0), np.append(semi2[o], np.nan))
 
 
 def _plane_frame(normal: np.ndarray) -> np.ndarray:

@@ -1,12 +1,12 @@
-"""Hierarchical decomposition of a mesh into quadric surface regions.
+"""Hierarchical decomposition of a surface into quadric regions.
 
-Greedy face clustering after Garland et al. (2001): every face starts as a cluster; the
-merge of two adjacent clusters whose union fits a quadric best (smallest Taubin error,
-paper Sec. IV-B) is done first, its costs to the neighbours are renewed, and merging
-stops when the cheapest merge's error exceeds the threshold. The sequence of merges is a
-binary tree; because the greedy order does not depend on the threshold, the segmentation
-at any smaller threshold is a prefix of it, read off without recomputing
-(:meth:`Segmentation.at`).
+Greedy clustering after Garland et al. (2001): every element (a mesh's face, a cloud's
+point) starts as a cluster; the merge of two adjacent clusters whose union fits a quadric
+best (smallest Taubin error, paper Sec. IV-B) is done first, its costs to the neighbours
+are renewed, and merging stops when the cheapest merge's error exceeds the threshold.
+The sequence of merges is a binary tree; because the greedy order does not depend on the
+threshold, the segmentation at any smaller threshold is a prefix of it, read off without
+recomputing (:meth:`Segmentation.at`).
 
 A merge's error is the larger of the union's fit error and the smaller part's mean
 squared distance to the union's quadric, so a large region cannot dilute a strip of a
@@ -14,6 +14,8 @@ neighbouring surface into its mean. Errors below a floor (``tie_tolerance``, rel
 the object's size) tie; among ties the smallest, most compact union goes first, which
 keeps regions from growing ragged and the hierarchy balanced. ``docs/decomposition.md``
 gives the reasons and the tests behind each choice.
+
+Every length here is SI: thresholds and fit errors are mean squared distances in m².
 """
 
 from __future__ import annotations
@@ -22,17 +24,12 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
-import trimesh
 
 from . import _kernels
 from ._validation import positive_finite_float
-from .mesh import LoadedMesh
-from .moments import triangle_moments
+from .parameters import check_parameters, parameter
 from .quadric import (
-    ELLIPSOID,
-    ELLIPTIC_CYLINDER,
     PLANE,
-    PLANE_TYPE,
     RANK_TOL,
     QuadricShape,
     _plane_frame,
@@ -41,6 +38,12 @@ from .quadric import (
     principal_curvatures_at_tips,
     transform_coefficients,
 )
+from .shapes import ELLIPTIC_CYLINDER, GRASPABLE_TYPES, PLANE_TYPE
+from .surface import Surface, SurfaceGraph, load_surface
+from .units import quantity
+
+__all__ = ["DEFAULT_RELATIVE_THRESHOLD", "DecompositionSettings", "MergeTree", "Segment",
+           "Segmentation", "build_merge_tree", "decompose", "default_threshold"]
 
 DEFAULT_RELATIVE_THRESHOLD = 5e-3
 """Default threshold as an RMS distance relative to the object's half-diagonal."""
@@ -49,46 +52,30 @@ ERROR_FLOOR = 1e-12
 
 
 @dataclass(frozen=True)
-class DecompositionParams:
-    """Parameters of :func:`decompose`.
+class DecompositionSettings:
+    """Settings of :func:`decompose` (SI units)."""
 
-    Attributes
-    ----------
-    threshold : float or None
-        Largest fit error (mean squared distance, in the input's units squared) of a merge.
-        None: ``(5e-3 · half-diagonal)²``.
-    shape_weight : float
-        Weight of the compactness term that orders tied merges (0 disables it).
-    tie_tolerance : float
-        Merges whose RMS error is below this fraction of the object's half-diagonal count
-        as equally good (they fit to within the mesh's own faceting); among them the
-        smallest, most compact union goes first. Independent of the threshold, so the
-        merge tree serves every threshold.
-    plane_ratio : float
-        A region is a plane when the best plane's error is within this factor of the
-        best quadric's.
-    flat_tol : float
-        Flatness tolerance of the canonical form (see
-        :func:`softgrasp.quadric.classify_quadric`).
-    rank_tol : float
-        Rank test that rejects plane-pair fits.
-    """
-
-    threshold: float | None = None
-    shape_weight: float = 1.0
-    tie_tolerance: float = 1e-3
-    plane_ratio: float = 2.0
-    flat_tol: float = 0.005
-    rank_tol: float = RANK_TOL
+    threshold: float | None = parameter(
+        None, unit="area", minimum=0.0, strict=True, optional=True, sweep="decomposition",
+        doc="largest fit error of a merge, mean squared distance (default: (0.005 "
+        "half-diagonal)^2)")
+    shape_weight: float = parameter(1.0, minimum=0.0, sweep="decomposition",
+                                    doc="compactness weight of tied merges")
+    tie_tolerance: float = parameter(
+        1e-3, minimum=0.0, sweep="decomposition", doc="relative RMS error counted as a tie")
+    plane_ratio: float = parameter(2.0, minimum=0.0, sweep="decomposition",
+                                   doc="plane if its error is within this factor")
+    flat_tol: float = parameter(0.005, minimum=0.0, sweep="decomposition",
+                                doc="flatness tolerance of the canonical form")
+    rank_tol: float = parameter(RANK_TOL, minimum=0.0, sweep="decomposition",
+                                doc="rank test rejecting plane pairs")
 
     def __post_init__(self):
-        t = self.threshold
-        if t is not None and not (np.isfinite(t) and t > 0):
-            raise ValueError(f"threshold: must be a positive number, got {t!r}")
-        for name in ("shape_weight", "tie_tolerance", "plane_ratio", "flat_tol", "rank_tol"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v >= 0):
-                raise ValueError(f"{name}: must be a non-negative number, got {v!r}")
+        check_parameters(self)
+
+
+DecompositionParams = DecompositionSettings
+"""The former name of :class:`DecompositionSettings`."""
 
 
 @dataclass(frozen=True)
@@ -101,7 +88,7 @@ class Segment:
         Index in :attr:`Segmentation.segments` (regions sorted by area, largest first).
     type : str
         ``"ellipsoid"``, ``"elliptic_cylinder"``, ``"plane"`` or another quadric type
-        (see :class:`softgrasp.quadric.QuadricShape`).
+        (see :mod:`softgrasp.shapes`).
     center : (3,) array
     axes : (3, 3) array
         Rows are unit vectors, right-handed, sorted by semi-axis (shortest first); a
@@ -116,49 +103,57 @@ class Segment:
         Taubin error of the region's fit: a mean squared distance, m².
     plane_error : float
         Mean squared distance to the best plane, m².
-    face_count : int
-    faces : (face_count,) int array
-        Indices into the mesh's faces.
+    element_count : int
+        Faces of a mesh, points of a cloud.
+    elements : (element_count,) int array
+        Indices of the surface's elements.
     coefficients : (10,) array
         Quadric coefficients in world coordinates (metres), unit norm, order of Eq. 1.
     extent : (3,) array
         Length of the region along each axis, m (for a cylinder the last entry is the
         length l between its end faces).
-    element : str
-        ``"face"`` for a mesh; ``"point"`` for a point cloud, whose regions are sets of
-        points: ``faces`` then holds point indices and ``face_count`` the point count.
     """
 
-    id: int
-    type: str
-    center: np.ndarray
-    axes: np.ndarray
-    semi_axes: np.ndarray
-    tip_curvatures: np.ndarray
-    area: float
-    fit_error: float
-    plane_error: float
-    face_count: int
-    faces: np.ndarray
-    coefficients: np.ndarray
-    extent: np.ndarray
-    element: str = "face"
+    id: int = quantity("1")
+    type: str = quantity("1")
+    center: np.ndarray = quantity("length")
+    axes: np.ndarray = quantity("direction")
+    semi_axes: np.ndarray = quantity("length")
+    tip_curvatures: np.ndarray = quantity("curvature")
+    area: float = quantity("area")
+    fit_error: float = quantity("area")
+    plane_error: float = quantity("area")
+    element_count: int = quantity("1")
+    elements: np.ndarray = quantity("1", serialize=False)
+    coefficients: np.ndarray = quantity("1")
+    extent: np.ndarray = quantity("length")
 
     @property
     def is_graspable_type(self) -> bool:
-        return self.type in (ELLIPSOID, ELLIPTIC_CYLINDER)
+        return self.type in GRASPABLE_TYPES
+
+    @property
+    def rms_error(self) -> float:
+        """Root of the fit error, m."""
+        return float(np.sqrt(max(self.fit_error, 0.0)))
+
+    @property
+    def cylinder_length(self) -> float | None:
+        """Length between a cylinder's end faces, m; None for other types."""
+        return float(self.extent[2]) if self.type == ELLIPTIC_CYLINDER else None
 
 
 @dataclass(frozen=True)
 class MergeTree:
-    """The full merge sequence, enough to cut the hierarchy at any smaller threshold.
+    """The full merge sequence, enough to cut the hierarchy at any threshold.
 
-    Merge ``k`` joins nodes ``left[k]`` and ``right[k]`` into node ``n_faces + k``; faces
-    are nodes ``0..n_faces-1``. ``error[k]`` is the fit error (m²) of the merged cluster.
-    Node moments are kept (normalised frame) so any node's fit is immediate.
+    Merge ``k`` joins nodes ``left[k]`` and ``right[k]`` into node ``n_elements + k``;
+    elements are nodes ``0..n_elements-1``. ``error[k]`` is the fit error (m²) of the
+    merged cluster. Node moments are kept (normalised frame) so any node's fit is
+    immediate.
     """
 
-    n_faces: int
+    n_elements: int
     left: np.ndarray
     right: np.ndarray
     error: np.ndarray
@@ -180,9 +175,9 @@ class MergeTree:
         over = np.flatnonzero(self.error > threshold)
         return int(over[0]) if len(over) else len(self.error)
 
-    def face_roots(self, n_merges: int) -> np.ndarray:
-        """Root node of every face after the first ``n_merges`` merges."""
-        n = self.n_faces
+    def element_roots(self, n_merges: int) -> np.ndarray:
+        """Root node of every element after the first ``n_merges`` merges."""
+        n = self.n_elements
         parent = np.arange(n + n_merges)
         new = np.arange(n, n + n_merges)
         parent[self.left[:n_merges]] = new
@@ -201,150 +196,64 @@ class Segmentation:
 
     Attributes
     ----------
-    loaded : LoadedMesh
+    surface : Surface
     segments : list of Segment
         Sorted by area, largest first.
-    face_labels : (F,) int array
-        Segment id of every face.
+    labels : (n,) int array
+        Segment id of every element of the surface.
     threshold : float
         Threshold used, m².
-    params : DecompositionParams
+    settings : DecompositionSettings
     tree : MergeTree
     """
 
-    loaded: LoadedMesh
+    surface: Surface
     segments: list
-    face_labels: np.ndarray
+    labels: np.ndarray
     threshold: float
-    params: DecompositionParams
+    settings: DecompositionSettings
     tree: MergeTree
 
-    @property
-    def mesh(self) -> trimesh.Trimesh:
-        return self.loaded.mesh
-
     def at(self, threshold: float) -> Segmentation:
-        """The segmentation at another threshold (input units²), read from the merge tree.
+        """The segmentation at another threshold (m²), read from the merge tree.
 
         :func:`decompose` keeps the whole hierarchy, so any threshold, finer or coarser,
         gives exactly what decomposing again with it would, without recomputing.
         """
-        t = positive_finite_float("threshold", threshold) * self.loaded.scale**2
-        return _segments_from_tree(self.loaded, self.tree, t, self.params)
+        t = positive_finite_float("threshold", threshold)
+        return segments_from_tree(self.surface, self.tree, t, self.settings)
 
     def by_type(self, kind: str) -> list:
         return [s for s in self.segments if s.type == kind]
 
 
-def dual_edges(mesh: trimesh.Trimesh):
-    """Pairs of faces sharing an edge, with the shared edge's length.
-
-    Every pair of faces on an edge is connected, so non-manifold edges (three or more
-    faces) join their faces too instead of being dropped.
-
-    Returns
-    -------
-    face_a, face_b : (E,) int arrays
-    length : (E,) float array
-    """
-    edges = mesh.edges_sorted
-    edge_face = mesh.edges_face
-    order = np.lexsort((edges[:, 1], edges[:, 0]))
-    e = edges[order]
-    f = edge_face[order]
-    starts = np.flatnonzero(np.r_[True, np.any(e[1:] != e[:-1], axis=1)])
-    counts = np.diff(np.r_[starts, len(e)])
-    two = starts[counts == 2]
-    fa, fb = [f[two]], [f[two + 1]]
-    elen = [np.linalg.norm(mesh.vertices[e[two, 0]] - mesh.vertices[e[two, 1]], axis=1)]
-    for s, c in zip(starts[counts > 2], counts[counts > 2], strict=True):
-        ii, jj = np.triu_indices(c, 1)
-        fa.append(f[s + ii])
-        fb.append(f[s + jj])
-        elen.append(
-            np.full(len(ii), np.linalg.norm(mesh.vertices[e[s, 0]] - mesh.vertices[e[s, 1]]))
-        )
-    return np.concatenate(fa), np.concatenate(fb), np.concatenate(elen)
+def default_threshold(surface: Surface) -> float:
+    """The default decomposition threshold of a surface, m²: ``(5e-3 · half-diagonal)²``
+    of its points' bounding box, and at least the surface's noise floor."""
+    half_diagonal = 0.5 * float(np.linalg.norm(np.ptp(surface.points, axis=0)))
+    return max((DEFAULT_RELATIVE_THRESHOLD * half_diagonal) ** 2, surface.threshold_floor)
 
 
-@dataclass(frozen=True)
-class SurfaceGraph:
-    """What the clustering needs of a surface: elements with exact moments, and adjacency.
+@dataclass
+class _ClusterState:
+    """The clustering's arrays, sized once: node data, the merge queue and its pool."""
 
-    Elements are a mesh's faces, or a point cloud's area-weighted points; everything is in
-    a normalised frame ``x_norm = (x − origin) / scale`` (metres for origin and scale).
-
-    Attributes
-    ----------
-    area : (n,) array
-        Element areas (normalised units²).
-    centroid : (n, 3) array
-    M, V : (n, 10, 10) arrays
-        Each element's moments about its own centroid (see :mod:`softgrasp.moments`).
-    perimeter : (n,) array
-        Element boundary lengths, for the compactness tie-break.
-    edge_a, edge_b : (E,) int arrays
-        Adjacent element pairs.
-    edge_length : (E,) array
-        Length of the boundary each pair shares (normalised units).
-    origin : (3,) array
-    scale : float
-    """
-
-    area: np.ndarray
-    centroid: np.ndarray
-    M: np.ndarray
-    V: np.ndarray
+    node_area: np.ndarray
+    node_centroid: np.ndarray
+    node_M: np.ndarray
+    node_V: np.ndarray
     perimeter: np.ndarray
-    edge_a: np.ndarray
-    edge_b: np.ndarray
-    edge_length: np.ndarray
-    origin: np.ndarray
-    scale: float
-
-    def __len__(self) -> int:
-        return len(self.area)
+    alive: np.ndarray
+    heap: tuple
+    pool: tuple
+    links: tuple  # start, count, parent, stamp, slot
+    merges: tuple  # left, right, error
+    counters: np.ndarray
 
 
-def normalising_frame(points: np.ndarray):
-    """Bounding-box centre and half-diagonal (the frame every kernel works in)."""
-    origin = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    scale = 0.5 * float(np.linalg.norm(np.ptp(points, axis=0)))
-    if not scale > 0:
-        raise ValueError(f"mesh: all vertices coincide (size {scale!r})")
-    return origin, scale
-
-
-def mesh_graph(mesh: trimesh.Trimesh) -> SurfaceGraph:
-    """The faces of a mesh (metres) as a :class:`SurfaceGraph`."""
-    origin, scale = normalising_frame(mesh.vertices)
-    tri = (mesh.vertices[mesh.faces] - origin) / scale
-    area, centroid, M, V = triangle_moments(tri)
-    fa, fb, elen = dual_edges(mesh)
-    perimeter = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).sum(axis=1)
-    return SurfaceGraph(area, centroid, M, V, perimeter, fa.astype(np.int64),
-                        fb.astype(np.int64), elen / scale, origin, scale)
-
-
-def build_merge_tree(
-    graph: SurfaceGraph,
-    threshold: float,
-    params: DecompositionParams,
-    progress: bool = False,
-    noise: float = 0.0,
-) -> MergeTree:
-    """Run the greedy clustering over a surface graph up to ``threshold`` (m²).
-
-    ``noise`` is the data's measurement noise (an RMS distance in metres, 0 for meshes):
-    a merge error (a mean squared distance) below its square ties as well: any cluster of
-    noisy points fits that badly, and nothing distinguishes such merges.
-    """
-    origin, scale = graph.origin, graph.scale
+def _initial_state(graph: SurfaceGraph, floor: float, shape_weight: float) -> _ClusterState:
     n = len(graph)
-    area, centroid, M, V = graph.area, graph.centroid, graph.M, graph.V
-    fa, fb, elen = graph.edge_a, graph.edge_b, graph.edge_length
-    face_perimeter = graph.perimeter
-
+    fa, fb = graph.edge_a.astype(np.int64), graph.edge_b.astype(np.int64)
     n_nodes = 2 * n
     node_area = np.zeros(n_nodes)
     node_centroid = np.zeros((n_nodes, 3))
@@ -352,68 +261,80 @@ def build_merge_tree(
     node_V = np.zeros((n_nodes, 10, 10))
     perimeter = np.zeros(n_nodes)
     alive = np.zeros(n_nodes, dtype=np.bool_)
-    node_area[:n], node_centroid[:n], node_M[:n], node_V[:n] = area, centroid, M, V
-    perimeter[:n] = face_perimeter
+    node_area[:n], node_centroid[:n] = graph.area, graph.centroid
+    node_M[:n], node_V[:n] = graph.M, graph.V
+    perimeter[:n] = graph.perimeter
     alive[:n] = True
-    t_norm = threshold / scale**2
+    heap = _empty_queue(2 * len(fa) + 64)
+    pool = (np.empty(6 * len(fa) + 64, dtype=np.int64), np.empty(6 * len(fa) + 64))
+    start = np.zeros(2 * n, dtype=np.int64)
+    count = np.zeros(2 * n, dtype=np.int64)
+    links = (start, count, np.arange(2 * n, dtype=np.int64),
+             np.full(2 * n, -1, dtype=np.int64), np.zeros(2 * n, dtype=np.int64))
+    pool_size, size = _kernels.init_state(
+        n, fa, fb, graph.edge_length, node_area, perimeter, floor, shape_weight,
+        *heap, *pool, start, count,
+    )
+    left = np.zeros(max(n - 1, 0), dtype=np.int64)
+    merges = (left, np.zeros_like(left), np.zeros(len(left)))
+    counters = np.array([0, 0, size, pool_size], dtype=np.int64)
+    return _ClusterState(node_area, node_centroid, node_M, node_V, perimeter, alive, heap,
+                         pool, links, merges, counters)
+
+
+def build_merge_tree(graph: SurfaceGraph, threshold: float, settings: DecompositionSettings,
+                     progress: bool = False, noise: float = 0.0) -> MergeTree:
+    """Run the greedy clustering over a surface graph up to ``threshold`` (m²).
+
+    ``noise`` is the data's measurement noise (an RMS distance in metres, 0 for meshes):
+    a merge error (a mean squared distance) below its square ties as well: any cluster of
+    noisy points fits that badly, and nothing distinguishes such merges.
+    """
+    scale = graph.scale
     # Normalised units: the half-diagonal is 1. Below the noise variance, errors are all
     # alike: as ties they merge small-first, which keeps a noisy cloud's hierarchy balanced
     # (40k points with 0.1 mm noise: 4.8 s instead of 20 s, the same regions). A floor of
     # (2σ)² was faster still but blurred sharp rims: crease-straddling clusters then tie.
-    floor = max(ERROR_FLOOR, params.tie_tolerance**2, (noise / scale) ** 2)
-    args = (floor, params.shape_weight, params.rank_tol)
-    capacity = 2 * len(fa) + 64
-    heap = _empty_queue(capacity)
-    pool = (np.empty(6 * len(fa) + 64, dtype=np.int64), np.empty(6 * len(fa) + 64))
-    start = np.zeros(2 * n, dtype=np.int64)
-    count = np.zeros(2 * n, dtype=np.int64)
-    parent = np.arange(2 * n, dtype=np.int64)
-    stamp = np.full(2 * n, -1, dtype=np.int64)
-    slot = np.zeros(2 * n, dtype=np.int64)
-    pool_size, size = _kernels.init_state(
-        n, fa.astype(np.int64), fb.astype(np.int64), elen, node_area, perimeter,
-        floor, params.shape_weight, *heap, *pool, start, count,
+    floor = max(ERROR_FLOOR, settings.tie_tolerance**2, (noise / scale) ** 2)
+    state = _initial_state(graph, floor, settings.shape_weight)
+    _run_clustering(state, len(graph), threshold / scale**2,
+                    (floor, settings.shape_weight, settings.rank_tol), progress)
+    k = int(state.counters[0])
+    used = len(graph) + k
+    left, right, error = state.merges
+    return MergeTree(
+        n_elements=len(graph), left=left[:k].copy(), right=right[:k].copy(),
+        error=error[:k] * scale**2, threshold=threshold, origin=graph.origin, scale=scale,
+        node_area=state.node_area[:used], node_centroid=state.node_centroid[:used],
+        node_M=state.node_M[:used], node_V=state.node_V[:used],
     )
-    left = np.zeros(max(n - 1, 0), dtype=np.int64)
-    right = np.zeros_like(left)
-    error = np.zeros(len(left))
-    counters = np.array([0, 0, size, pool_size], dtype=np.int64)
+
+
+def _run_clustering(state: _ClusterState, n: int, t_norm: float, args: tuple,
+                    progress: bool) -> None:
+    """The compiled merge loop, paused every 5000 merges to report progress or grow the
+    queue and its pool."""
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(left), desc="clustering faces", unit="merge", leave=False)
+        bar = tqdm(total=len(state.merges[0]), desc="clustering", unit="merge", leave=False)
     while True:
         status = _kernels.run(
-            *heap, *pool, start, count, parent, stamp, slot,
-            n, node_area, node_centroid, node_M, node_V, perimeter, alive,
-            left, right, error, counters, t_norm, *args, 5000,
+            *state.heap, *state.pool, *state.links, n, state.node_area, state.node_centroid,
+            state.node_M, state.node_V, state.perimeter, state.alive, *state.merges,
+            state.counters, t_norm, *args, 5000,
         )
         if bar is not None:
-            bar.update(int(counters[0]) - bar.n)
+            bar.update(int(state.counters[0]) - bar.n)
         if status == _kernels.RUN_FINISHED:
             break
         if status == _kernels.RUN_QUEUE_FULL:
-            heap = _grow(heap, int(counters[2]))
+            state.heap = _grow(state.heap, int(state.counters[2]))
         elif status == _kernels.RUN_POOL_FULL:
-            pool = _grow(pool, int(counters[3]))
+            state.pool = _grow(state.pool, int(state.counters[3]))
     if bar is not None:
         bar.close()
-    k = int(counters[0])
-    used = n + k
-    return MergeTree(
-        n_faces=n,
-        left=left[:k].copy(),
-        right=right[:k].copy(),
-        error=error[:k] * scale**2,
-        threshold=threshold,
-        origin=origin,
-        scale=scale,
-        node_area=node_area[:used],
-        node_centroid=node_centroid[:used],
-        node_M=node_M[:used],
-        node_V=node_V[:used],
-    )
 
 
 def _empty_queue(capacity: int):
@@ -433,24 +354,22 @@ def decompose(
     source,
     units: str | None = None,
     threshold: float | None = None,
-    params: DecompositionParams | None = None,
+    settings: DecompositionSettings | None = None,
     progress: bool = False,
 ) -> Segmentation:
     """Decompose a mesh or a point cloud into quadric regions.
 
     Parameters
     ----------
-    source : path, built-in object name, trimesh.Trimesh, LoadedMesh or a point cloud
-        A point cloud is a cloud file, an (n, 3) array or a
-        :class:`softgrasp.pointcloud.LoadedCloud` (see
-        :func:`softgrasp.pointcloud.load_surface`); its elements are points, not faces.
+    source : Surface, path, built-in object name, trimesh.Trimesh or (n, 3) points
+        Anything :func:`softgrasp.surface.load_surface` takes; a point cloud's elements
+        are points, not faces.
     units : {'m', 'cm', 'mm'}, optional
-        Units of the input (see :func:`softgrasp.mesh.load_mesh`).
+        Units of the input (see :func:`softgrasp.surface.load_surface`).
     threshold : float, optional
-        Largest fit error of a merge, as a mean squared distance in the input's units
-        squared; overrides ``params.threshold``. For a cloud the default is at least
-        ``(2 σ)²`` with σ its estimated noise (a region's error is never below σ²).
-    params : DecompositionParams, optional
+        Largest fit error of a merge, as a mean squared distance in m²; overrides
+        ``settings.threshold``. Default :func:`default_threshold`.
+    settings : DecompositionSettings, optional
     progress : bool
         Show a progress bar while clustering.
 
@@ -458,106 +377,63 @@ def decompose(
     -------
     Segmentation
     """
-    loaded = _load_surface(source, units)
-    params = params or DecompositionParams()
+    surface = load_surface(source, units)
+    settings = settings or DecompositionSettings()
     if threshold is not None:
-        threshold = positive_finite_float("threshold", threshold)
-        params = dataclasses.replace(params, threshold=threshold)
-    cloud = _is_cloud(loaded)
-    vertices = loaded.points if cloud else loaded.mesh.vertices
-    if params.threshold is None:
-        half_diagonal = 0.5 * float(np.linalg.norm(np.ptp(vertices, axis=0)))
-        t = (DEFAULT_RELATIVE_THRESHOLD * half_diagonal) ** 2
-        if cloud:
-            t = max(t, loaded.threshold_floor)
-    else:
-        t = params.threshold * loaded.scale**2
-    if cloud:
-        from .pointcloud import cloud_graph
-
-        graph = cloud_graph(loaded)
-    else:
-        graph = mesh_graph(loaded.mesh)
+        settings = dataclasses.replace(settings, threshold=threshold)
+    t = default_threshold(surface) if settings.threshold is None else settings.threshold
     # The whole hierarchy, not just up to t: merges past the threshold are few (at most
     # one per region) and cheap, and any coarser threshold can then be read with .at().
-    noise = float(getattr(loaded, "noise", 0.0) or 0.0)
-    tree = build_merge_tree(graph, np.inf, params, progress=progress, noise=noise)
-    return _segments_from_tree(loaded, tree, t, params)
+    tree = build_merge_tree(surface.graph(), np.inf, settings, progress=progress,
+                            noise=float(surface.noise))
+    return segments_from_tree(surface, tree, t, settings)
 
 
-def _load_surface(source, units):
-    if isinstance(source, LoadedMesh) or _is_cloud(source):
-        return source
-    from .pointcloud import load_surface  # a cloud file or array, else load_mesh
-
-    return load_surface(source, units)
-
-
-def _is_cloud(loaded) -> bool:
-    """Whether the elements are points (a softgrasp.pointcloud.LoadedCloud), not faces."""
-    return getattr(loaded, "element", "face") == "point"
-
-
-def _element_points(loaded, elements: np.ndarray) -> np.ndarray:
-    """The points of a region: its faces' vertices on a mesh, its points on a cloud."""
-    if _is_cloud(loaded):
-        return loaded.points[elements]
-    mesh = loaded.mesh
-    return mesh.vertices[np.unique(mesh.faces[elements])]
-
-
-def _segments_from_tree(loaded, tree: MergeTree, threshold: float, params) -> Segmentation:
-    roots = tree.face_roots(tree.n_merges_at(threshold))
+def segments_from_tree(surface: Surface, tree: MergeTree, threshold: float,
+                       settings: DecompositionSettings) -> Segmentation:
+    """The regions of the hierarchy cut at ``threshold`` (m²), largest first."""
+    roots = tree.element_roots(tree.n_merges_at(threshold))
     uniq, inverse = np.unique(roots, return_inverse=True)
     areas = tree.node_area[uniq] * tree.scale**2
     order = np.argsort(-areas, kind="stable")
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
     labels = rank[inverse]
-    faces_by_label = np.argsort(labels, kind="stable")
-    bounds = np.searchsorted(labels[faces_by_label], np.arange(len(uniq) + 1))
+    by_label = np.argsort(labels, kind="stable")
+    bounds = np.searchsorted(labels[by_label], np.arange(len(uniq) + 1))
     segments = []
     for sid, node in enumerate(uniq[order]):
-        faces = faces_by_label[bounds[sid] : bounds[sid + 1]]
-        segments.append(_fit_segment(sid, node, faces, loaded, tree, params))
-    return Segmentation(loaded, segments, labels, threshold, params, tree)
+        elements = by_label[bounds[sid] : bounds[sid + 1]]
+        segments.append(_fit_segment(sid, node, elements, surface, tree, settings))
+    return Segmentation(surface, segments, labels, threshold, settings, tree)
 
 
-def _fit_segment(sid, node, faces, loaded, tree: MergeTree, params) -> Segment:
+def _fit_segment(sid, node, elements, surface: Surface, tree: MergeTree,
+                 settings: DecompositionSettings) -> Segment:
     s = tree.scale
     kind, err, plane_err, a_local = fit_moments(
-        tree.node_M[node], tree.node_V[node], tree.node_area[node], params.rank_tol
+        tree.node_M[node], tree.node_V[node], tree.node_area[node], settings.rank_tol
     )
     # a_local is in normalised coordinates about the node centroid: x = c_world + s·y.
     c_world = tree.origin + s * tree.node_centroid[node]
     coefficients = transform_coefficients(a_local, c_world, s)
-    points = _element_points(loaded, faces)
-    if kind == PLANE or plane_err <= params.plane_ratio * err:
+    points = surface.element_points(elements)
+    if kind == PLANE or plane_err <= settings.plane_ratio * err:
         shape = _plane_shape(points)
     else:
-        shape = classify_quadric(coefficients, points, flat_tol=params.flat_tol)
+        shape = classify_quadric(coefficients, points, flat_tol=settings.flat_tol)
     if shape.type == PLANE_TYPE:
         # A plane's own fit: the coefficients of its plane, not of the quadric.
-        centroid = points.mean(axis=0)
         n = shape.axes[0]
-        coefficients = np.r_[np.zeros(6), n, -n @ centroid]
+        coefficients = np.r_[np.zeros(6), n, -n @ points.mean(axis=0)]
         err = plane_err
     extent = np.ptp((points - shape.center) @ shape.axes.T, axis=0)
     return Segment(
-        id=sid,
-        type=shape.type,
-        center=shape.center,
-        axes=shape.axes,
-        semi_axes=shape.semi_axes,
-        tip_curvatures=principal_curvatures_at_tips(shape),
-        area=float(tree.node_area[node] * s**2),
-        fit_error=float(err * s**2),
-        plane_error=float(plane_err * s**2),
-        face_count=int(len(faces)),
-        faces=faces,
-        coefficients=coefficients,
-        extent=extent,
-        element="point" if _is_cloud(loaded) else "face",
+        id=sid, type=shape.type, center=shape.center, axes=shape.axes,
+        semi_axes=shape.semi_axes, tip_curvatures=principal_curvatures_at_tips(shape),
+        area=float(tree.node_area[node] * s**2), fit_error=float(err * s**2),
+        plane_error=float(plane_err * s**2), element_count=int(len(elements)),
+        elements=elements, coefficients=coefficients, extent=extent,
     )
 
 

@@ -1,4 +1,4 @@
-"""Figures and coloured meshes of decompositions (the paper's Fig. 2 and 9).
+"""Figures and coloured copies of decompositions (the paper's Fig. 2 and 9).
 
 matplotlib runs headless (Agg) here: figures are files, never windows.
 """
@@ -6,9 +6,11 @@ matplotlib runs headless (Agg) here: figures are files, never windows.
 from __future__ import annotations
 
 import numpy as np
-import trimesh
 
 from .segmentation import Segmentation
+from .shapes import GRASPABLE_TYPES
+
+__all__ = ["export_colored", "plot_segmentation", "segment_colors"]
 
 
 def segment_colors(result: Segmentation, seed: int = 0) -> np.ndarray:
@@ -29,26 +31,28 @@ def segment_colors(result: Segmentation, seed: int = 0) -> np.ndarray:
     return np.array(colors).reshape(n, 4)
 
 
-def colored_mesh(result: Segmentation, units_scale: float | None = None) -> trimesh.Trimesh:
-    """A copy of the mesh with each face coloured by its segment, in the input's units."""
-    mesh = result.mesh
-    scale = units_scale if units_scale is not None else 1.0 / result.loaded.scale
-    colors = (segment_colors(result)[result.face_labels] * 255).astype(np.uint8)
-    out = trimesh.Trimesh(mesh.vertices * scale, mesh.faces, face_colors=colors, process=False)
-    return out
+def export_colored(result: Segmentation, path: str) -> None:
+    """Write the surface coloured by region (a mesh's faces, a cloud's points), lengths in
+    the input's units; the format follows the suffix."""
+    result.surface.write_colored(path, segment_colors(result)[result.labels])
 
 
-def export_colored_mesh(result: Segmentation, path: str) -> None:
-    """Write the coloured mesh (PLY, OBJ, GLB ... by suffix), lengths in the input's units."""
-    colored_mesh(result).export(path)
+def _legend_label(seg, k: float, units: str, element_name: str, count_elements: bool) -> str:
+    semi = ", ".join("∞" if not np.isfinite(v) else f"{v * k:.1f}" for v in seg.semi_axes)
+    label = f"#{seg.id} {seg.type.replace('_', ' ')}"
+    if count_elements:
+        label += f" ({seg.element_count} {element_name})"
+    if seg.type in GRASPABLE_TYPES:
+        label += f" ({semi}) {units}"
+    return label
 
 
 def plot_segmentation(result: Segmentation, path: str, title: str | None = None,
                       max_legend: int = 8, max_points: int = 20000) -> None:
     """Render the regions, one colour each, with the largest ones in a legend.
 
-    A mesh is drawn as shaded faces; a point cloud (``result.loaded.element == "point"``)
-    as shaded points, at most ``max_points`` of them.
+    A mesh is drawn as shaded faces; a point cloud as shaded points, at most
+    ``max_points`` of them.
     """
     import matplotlib
 
@@ -57,32 +61,26 @@ def plot_segmentation(result: Segmentation, path: str, title: str | None = None,
     from matplotlib.patches import Patch
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    loaded = result.loaded
-    k = 1.0 / loaded.scale
-    units = loaded.units
+    surface = result.surface
+    k = 1.0 / surface.scale
     colors = segment_colors(result)
     # Simple Lambert shading from a fixed light so the shape reads in a still image.
     light = np.array([0.4, -0.5, 0.75])
     light /= np.linalg.norm(light)
-    cloud = getattr(loaded, "element", "face") == "point"
     fig = plt.figure(figsize=(9, 6.5))
     ax = fig.add_subplot(1, 1, 1, projection="3d")
-    if cloud:
-        pts = loaded.points * k
+    pts = surface.element_corners() * k
+    shade = 0.55 + 0.45 * np.clip(surface.element_normals() @ light, 0, 1)
+    points = pts.shape[1] == 1
+    if points:
         step = max(1, len(pts) // max_points)
-        shade = 0.55 + 0.45 * np.clip(loaded.normals @ light, 0, 1)
-        c = colors[result.face_labels][:, :3] * shade[:, None]
-        ax.scatter(*pts[::step].T, c=c[::step], s=2, depthshade=False)
-        element = "points"
+        c = colors[result.labels][:, :3] * shade[:, None]
+        ax.scatter(*pts[::step, 0].T, c=c[::step], s=2, depthshade=False)
     else:
-        mesh = result.mesh
-        pts = mesh.vertices[mesh.faces] * k
-        shade = 0.55 + 0.45 * np.clip(mesh.face_normals @ light, 0, 1)
-        c = colors[result.face_labels].copy()
+        c = colors[result.labels].copy()
         c[:, :3] *= shade[:, None]
         ax.add_collection3d(Poly3DCollection(pts, facecolors=c, edgecolors="none"),
                             autolim=False)
-        element = "faces"
     flat = pts.reshape(-1, 3)
     lo, hi = flat.min(axis=0), flat.max(axis=0)
     centre, half = (lo + hi) / 2, (hi - lo).max() / 2
@@ -92,23 +90,16 @@ def plot_segmentation(result: Segmentation, path: str, title: str | None = None,
     ax.view_init(elev=20, azim=-60)
     for axis, setter in zip("xyz", (ax.set_xlabel, ax.set_ylabel, ax.set_zlabel),
                             strict=True):
-        setter(f"{axis} [{units}]")
-    handles = []
-    for seg in result.segments[:max_legend]:
-        semi = ", ".join("∞" if not np.isfinite(v) else f"{v * k:.1f}" for v in seg.semi_axes)
-        label = f"#{seg.id} {seg.type.replace('_', ' ')}"
-        if cloud:
-            label += f" ({seg.face_count} points)"
-        if seg.type in ("ellipsoid", "elliptic_cylinder"):
-            label += f" ({semi}) {units}"
-        handles.append(Patch(color=colors[seg.id], label=label))
+        setter(f"{axis} [{surface.units}]")
+    handles = [Patch(color=colors[seg.id],
+                     label=_legend_label(seg, k, surface.units, surface.element_name, points))
+               for seg in result.segments[:max_legend]]
     rest = len(result.segments) - max_legend
     if rest > 0:
         handles.append(Patch(color="white", label=f"... and {rest} smaller regions"))
     ax.legend(handles=handles, loc="upper left", fontsize=8, frameon=False)
-    count = len(loaded.points) if cloud else len(result.mesh.faces)
-    ax.set_title(title or f"{loaded.source}: {len(result.segments)} quadric regions "
-                 f"from {count} {element}")
+    ax.set_title(title or f"{surface.source}: {len(result.segments)} quadric regions "
+                 f"from {surface.element_count} {surface.element_name}")
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)

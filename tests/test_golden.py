@@ -18,6 +18,7 @@ from threadpoolctl import threadpool_limits
 GOLDEN_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "golden")
 RELATIVE = 1e-9
 CLOUD = "duck_view_cloud"
+MM = 0.001
 
 
 def golden_cases() -> list:
@@ -28,15 +29,15 @@ def golden_cases() -> list:
 
 def golden_document(name: str) -> dict:
     """The plan document of one golden case, as plain JSON data."""
-    from softgrasp.plan_report import plan_to_dict
+    from softgrasp.plan_json import plan_to_dict
     from softgrasp.planner import plan
-    from softgrasp.pointcloud import CloudOptions
-    from softgrasp.views import render_view
+    from softgrasp.surface import CloudSettings
+    from softgrasp.surface.views import render_view
 
     with threadpool_limits(limits=1):
-        if name == CLOUD:
-            view = render_view("duck", azimuth=30.0, elevation=25.0, noise=0.2, seed=0)
-            source = view.to_cloud(CloudOptions(voxel_size=1.0))
+        if name == CLOUD:  # the duck is in mm: 0.2 mm of depth noise, 1 mm voxels
+            view = render_view("duck", azimuth=30.0, elevation=25.0, noise=0.2 * MM, seed=0)
+            source = view.to_cloud(CloudSettings(voxel_size=1.0 * MM))
         else:
             source = name
         document = plan_to_dict(plan(source))

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from softgrasp.mesh import MeshError, load_mesh, unit_scale
+from softgrasp.surface import MeshError, load_mesh
+from softgrasp.units import unit_scale
 
 
 @pytest.fixture

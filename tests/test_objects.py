@@ -279,7 +279,7 @@ def test_pybullet_duck_is_closed_after_merging_and_about_8_cm():
 
 
 def test_pybullet_duck_without_pybullet_says_how_to_install(monkeypatch):
-    monkeypatch.setattr(objects, "_pybullet_data_available", lambda: False)
+    monkeypatch.setattr(objects.ducks, "_pybullet_data_available", lambda: False)
     with pytest.raises(ValueError, match="pip install pybullet") as caught:
         objects.pybullet_duck()
     assert isinstance(caught.value, ModuleNotFoundError)

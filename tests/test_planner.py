@@ -13,9 +13,10 @@ from scipy.spatial.transform import Rotation
 
 from softgrasp.contact import eccentricity_ellipse
 from softgrasp.gripper import DEFAULT_GRIPPER
-from softgrasp.plan_report import plan_to_dict
-from softgrasp.planner import STATUSES, PlanSettings, object_properties, plan
+from softgrasp.plan_json import plan_to_dict
+from softgrasp.planner import STATUSES, PlanSettings, plan
 from softgrasp.segmentation import decompose
+from softgrasp.surface import load_mesh
 
 SEMI_MM = (25.0, 18.0, 14.0)  # x, y, z
 
@@ -43,15 +44,15 @@ def test_an_unobstructed_ellipsoid_gives_24_ranked_grasps(ellipsoid_plan):
     assert len(result.candidates) == 24
     assert [c.status for c in result.candidates] == ["ok"] * 24
     assert sorted(c.rank for c in result.candidates) == list(range(1, 25))
-    eps = [c.quality.epsilon for c in result.ranked]
+    eps = [c.quality.epsilon.value for c in result.ranked]
     assert all(a >= b for a, b in zip(eps, eps[1:], strict=False))
     for c in result.candidates:
         q = c.quality
-        lower, upper = q.epsilon_bounds
-        assert lower <= q.epsilon <= upper * (1 + 1e-12)
-        assert q.epsilon_point == 0.0  # two hard contacts cannot resist torsion
-        assert q.epsilon_fc <= q.epsilon * (1 + 1e-9)  # inscribed linearization
-        assert q.min_grip_force > 0
+        lower, upper = q.epsilon.lower, q.epsilon.upper
+        assert lower <= q.epsilon.value <= upper * (1 + 1e-12)
+        assert q.epsilon_point.value == 0.0  # two hard contacts cannot resist torsion
+        assert q.epsilon_fc.value <= q.epsilon.value * (1 + 1e-9)  # inscribed linearization
+        assert q.min_grip_force.value > 0
 
 
 def test_contacts_match_the_closed_form_on_the_quadric(ellipsoid_plan):
@@ -155,13 +156,14 @@ def test_ranking_is_invariant_under_a_rigid_motion(ellipsoid_plan):
     pairs = [(c, match(c)) for c in result.candidates]
     for c, o in pairs:
         assert c.status == o.status == "ok"
-        assert c.quality.epsilon == pytest.approx(o.quality.epsilon, rel=2e-3)
-        assert c.quality.epsilon_fc == pytest.approx(o.quality.epsilon_fc, rel=2e-3)
-        assert c.quality.min_grip_force == pytest.approx(o.quality.min_grip_force, rel=2e-3)
+        assert c.quality.epsilon.value == pytest.approx(o.quality.epsilon.value, rel=2e-3)
+        assert c.quality.epsilon_fc.value == pytest.approx(o.quality.epsilon_fc.value, rel=2e-3)
+        assert c.quality.min_grip_force.value == pytest.approx(
+            o.quality.min_grip_force.value, rel=2e-3)
         assert c.position == pytest.approx(rotation @ o.position + offset / 1000, abs=1e-6)
     for c1, o1 in pairs:
         for c2, o2 in pairs:
-            if o1.quality.epsilon > o2.quality.epsilon * (1 + 5e-3):
+            if o1.quality.epsilon.value > o2.quality.epsilon.value * (1 + 5e-3):
                 assert c1.rank < c2.rank and o1.rank < o2.rank
 
 
@@ -216,13 +218,13 @@ def test_early_statuses_still_report_two_planned_contacts(ellipsoid_segmentation
 def test_object_properties_of_an_open_mesh_use_the_surface():
     open_mesh = ellipsoid_mm()
     open_mesh.update_faces(open_mesh.triangles_center[:, 2] < 10.0)
-    props = object_properties(open_mesh)
+    props = load_mesh(open_mesh).mass_properties(1000.0)
     assert props.center_source == "surface"
-    closed = object_properties(ellipsoid_mm())
+    closed = load_mesh(ellipsoid_mm()).mass_properties(1000.0)
     assert closed.center_source == "volume"
     assert np.allclose(closed.center_of_mass, 0.0, atol=1e-9)
     with pytest.raises(ValueError, match="density"):
-        object_properties(ellipsoid_mm(), density=-1.0)
+        PlanSettings(density=-1.0)
 
 
 def test_bad_arguments_name_themselves(ellipsoid_segmentation):

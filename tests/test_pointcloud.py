@@ -8,19 +8,19 @@ import numpy as np
 import pytest
 import trimesh
 
-from softgrasp.mesh import LoadedMesh, MeshError
-from softgrasp.pointcloud import (
-    CloudError,
-    CloudOptions,
-    LoadedCloud,
-    load_cloud,
-    load_surface,
-    point_moments,
-    tangent_voronoi_cells,
-    write_cloud,
-)
 from softgrasp.report import segmentation_to_dict
 from softgrasp.segmentation import decompose
+from softgrasp.surface import (
+    CloudError,
+    CloudSettings,
+    CloudSurface,
+    MeshError,
+    MeshSurface,
+    load_cloud,
+    load_surface,
+    write_cloud,
+)
+from softgrasp.surface.cloud_elements import point_moments, tangent_voronoi_cells
 from tests.conftest import angle_deg, cylinder_mesh, ellipsoid_mesh, moved, rigid_motion
 
 NOISE_MM = 0.1
@@ -41,8 +41,8 @@ def test_noisy_rotated_ellipsoid_without_normals(seed):
     assert cloud.noise * 1e3 == pytest.approx(NOISE_MM, rel=0.15)
     result = decompose(cloud)
     seg = result.segments[0]
-    assert seg.type == "ellipsoid" and seg.element == "point"
-    assert seg.face_count > 0.98 * len(cloud)
+    assert seg.type == "ellipsoid" and result.surface.element_name == "points"
+    assert seg.element_count > 0.98 * len(cloud)
     assert np.allclose(seg.semi_axes * 1e3, semi, rtol=0.03)
     assert np.allclose(seg.center * 1e3, offset, atol=0.3)
     for axis, true_axis in zip(seg.axes, rot.T, strict=True):
@@ -128,8 +128,8 @@ def test_cleaning_steps_are_reported():
     mesh = ellipsoid_mesh([20.0, 20.0, 30.0], 4)
     points = noisy_samples(mesh, 5000, 7)
     far = np.array([[200.0, 0.0, 0.0], [0.0, -300.0, 10.0], [150.0, 150.0, 150.0]])
-    options = CloudOptions(voxel_size=1.5, outlier_neighbors=20, outlier_std=3.0)
-    cloud = load_cloud(np.vstack([points, far]), units="mm", options=options)
+    settings = CloudSettings(voxel_size=1.5e-3, outlier_neighbors=20, outlier_std=3.0)
+    cloud = load_cloud(np.vstack([points, far]), units="mm", settings=settings)
     steps = {s["step"]: s for s in cloud.steps}
     assert steps["statistical_outlier_removal"]["removed"] >= 3
     assert np.abs(cloud.points * 1e3).max() < 35  # the three far points are gone
@@ -151,7 +151,7 @@ def test_file_formats_normals_from_the_file_and_a_ply_with_faces_is_a_mesh(tmp_p
         path = tmp_path / f"cloud{suffix}"
         write_cloud(path, points, normals if suffix in (".ply", ".pcd") else None)
         loaded = load_surface(str(path), units="mm")
-        assert isinstance(loaded, LoadedCloud), suffix
+        assert isinstance(loaded, CloudSurface), suffix
         assert loaded.source == str(path)
         assert np.allclose(np.ptp(loaded.points, axis=0), np.ptp(points, axis=0) * 1e-3,
                            rtol=1e-3)
@@ -159,12 +159,12 @@ def test_file_formats_normals_from_the_file_and_a_ply_with_faces_is_a_mesh(tmp_p
         assert loaded.normals_source == expected, suffix
     plain = tmp_path / "columns.xyz"
     np.savetxt(plain, points)
-    assert len(load_cloud(str(plain), units="mm", options=CloudOptions(outlier_neighbors=0))
+    assert len(load_cloud(str(plain), units="mm", settings=CloudSettings(outlier_neighbors=0))
                ) == 3000
     meshfile = tmp_path / "mesh.ply"
     mesh.export(meshfile)
-    assert isinstance(load_surface(str(meshfile), units="mm"), LoadedMesh)
-    assert isinstance(load_surface("duck"), LoadedMesh)
+    assert isinstance(load_surface(str(meshfile), units="mm"), MeshSurface)
+    assert isinstance(load_surface("duck"), MeshSurface)
 
 
 def test_nan_points_are_named_or_dropped_on_request(tmp_path):
@@ -176,7 +176,7 @@ def test_nan_points_are_named_or_dropped_on_request(tmp_path):
     with pytest.raises(CloudError, match=r"holes\.xyz: 2 of 2000 points have non-finite "
                                          r"coordinates \(first: point 17"):
         load_cloud(str(path))
-    cloud = load_cloud(str(path), units="mm", options=CloudOptions(drop_nonfinite=True))
+    cloud = load_cloud(str(path), units="mm", settings=CloudSettings(drop_nonfinite=True))
     assert len(cloud) <= 1998 and cloud.steps[0]["removed"] == 2
 
 
@@ -196,11 +196,11 @@ def test_too_few_points_a_line_and_a_spot_are_refused(tmp_path):
         load_cloud(str(tmp_path / "missing.pcd"))
     with pytest.raises(CloudError, match=r"after voxel down-sampling \(voxel_size 100"):
         load_cloud(noisy_samples(ellipsoid_mesh([20.0, 20.0, 30.0], 3), 500, 1), units="mm",
-                   options=CloudOptions(voxel_size=100.0))
+                   settings=CloudSettings(voxel_size=0.1))
     with pytest.raises(ValueError, match="reconstruct: unknown value 'marching'"):
-        CloudOptions(reconstruct="marching")
+        CloudSettings(reconstruct="marching")
     with pytest.raises(ValueError, match="voxel_size: must be a non-negative number"):
-        CloudOptions(voxel_size=-1.0)
+        CloudSettings(voxel_size=-1.0)
 
 
 def test_json_has_point_counts_and_no_face_counts():
@@ -216,5 +216,6 @@ def test_json_has_point_counts_and_no_face_counts():
     top = data["segments"][0]
     assert top["type"] == "ellipsoid" and top["visible_fraction"] > 0.95
     assert np.allclose(top["semi_axes"], [15.0, 20.0, 30.0], rtol=0.03)  # millimetres
-    coarser = result.at(result.threshold / 1e-6 / 4)  # reading the tree works for clouds
-    assert all(s.element == "point" for s in coarser.segments)
+    coarser = result.at(result.threshold * 4)  # reading the tree works for clouds
+    assert len(coarser.segments) <= len(result.segments)
+    assert sum(s.element_count for s in coarser.segments) == len(result.surface.points)

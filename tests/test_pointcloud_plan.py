@@ -9,11 +9,10 @@ import pytest
 import trimesh
 
 from softgrasp.cli import main
-from softgrasp.collision import PointCollider
-from softgrasp.plan_report import plan_to_dict
+from softgrasp.plan_json import plan_to_dict
 from softgrasp.planner import plan
-from softgrasp.pointcloud import CloudOptions, load_cloud, write_cloud
-from softgrasp.views import render_view
+from softgrasp.surface import CloudSettings, PointCollider, load_cloud, write_cloud
+from softgrasp.surface.views import render_view
 
 SEMI_MM = (25.0, 18.0, 14.0)
 
@@ -42,7 +41,7 @@ def test_point_collider_finds_exactly_the_points_in_a_box():
     extents = np.array([0.5, 0.3, 0.8])
     local = (points - transform[:3, 3]) @ transform[:3, :3]
     expected = np.flatnonzero(np.all(np.abs(local) <= extents / 2, axis=1))
-    found = PointCollider(points).faces_in_box(extents, transform)
+    found = PointCollider(points).elements_in_box(extents, transform)
     assert np.array_equal(found, expected) and len(found) > 50
 
 
@@ -54,13 +53,13 @@ def test_a_clean_cloud_plans_like_its_mesh(cloud_plan):
     for c in cloud_plan.candidates:
         m = by_index[c.index]
         assert np.allclose(np.abs(c.closing @ m.closing), 1.0, atol=1e-3)
-        assert c.quality.epsilon == pytest.approx(m.quality.epsilon, rel=0.05)
+        assert c.quality.epsilon.value == pytest.approx(m.quality.epsilon.value, rel=0.05)
         for contact in c.contacts:
             assert contact.seen_fraction > 0.9
         assert c.flags == ()
     # The same ranking up to near-ties: the best cloud grasp is among the mesh's best.
-    best = cloud_plan.ranked[0].quality.epsilon
-    assert best == pytest.approx(mesh_plan.ranked[0].quality.epsilon, rel=0.02)
+    best = cloud_plan.ranked[0].quality.epsilon.value
+    assert best == pytest.approx(mesh_plan.ranked[0].quality.epsilon.value, rel=0.02)
 
 
 def test_points_of_another_body_collide():
@@ -75,7 +74,7 @@ def test_points_of_another_body_collide():
 
 
 def test_single_view_flags_contacts_on_unseen_surface():
-    view = render_view(ellipsoid(), units="mm", camera=[0.0, 0.0, 150.0], noise=0.05,
+    view = render_view(ellipsoid(), units="mm", camera=[0.0, 0.0, 0.15], noise=0.05e-3,
                        resolution=(160, 120))
     result = plan(view.to_cloud())
     ok = [c for c in result.candidates if c.status == "ok"]
@@ -113,7 +112,7 @@ def test_plan_json_and_cli_on_a_cloud_file(tmp_path, cloud_plan):
 def test_poisson_and_ball_pivoting_reconstructions_plan():
     points = samples(ellipsoid(), 6000, 4)
     for method in ("poisson", "ball_pivoting"):
-        cloud = load_cloud(points, units="mm", options=CloudOptions(reconstruct=method))
+        cloud = load_cloud(points, units="mm", options=CloudSettings(reconstruct=method))
         assert cloud.mesh is not None
         result = plan(cloud)
         assert result.counts()["ok"] > 12

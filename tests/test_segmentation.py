@@ -8,9 +8,11 @@ import trimesh
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from softgrasp.mesh import load_mesh
-from softgrasp.segmentation import DecompositionParams, decompose
+from softgrasp.segmentation import DecompositionSettings, decompose
+from softgrasp.surface import load_mesh
 from tests.conftest import angle_deg, cylinder_mesh, ellipsoid_mesh, moved, rigid_motion
+
+MM2 = 1e-6  # thresholds are SI: one square millimetre in m²
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -70,7 +72,7 @@ def test_box_gives_six_planes():
 
 def test_builtin_duck_gives_body_and_head(builtin_duck_segmentation):
     result = builtin_duck_segmentation
-    prims = {p["name"]: p for p in result.mesh.metadata.get("primitives", [])}
+    prims = {p["name"]: p for p in result.surface.mesh.metadata.get("primitives", [])}
     if not prims:  # metadata is dropped by load_mesh copies; read the generator's own
         from softgrasp.objects import duck
 
@@ -100,9 +102,9 @@ def test_invariant_under_rigid_motion_and_covariant_under_scaling(seed, scale):
     base = builtin_object("duck", faces=2000)
     rng = np.random.default_rng(seed)
     rot, offset = rigid_motion(seed, offset=rng.uniform(-500, 500, 3))
-    reference = _major(decompose(base, units="mm", threshold=0.05))
+    reference = _major(decompose(base, units="mm", threshold=0.05 * MM2))
     mesh = moved(trimesh.Trimesh(base.vertices * scale, base.faces), rot, offset)
-    result = _major(decompose(mesh, units="mm", threshold=0.05 * scale**2))
+    result = _major(decompose(mesh, units="mm", threshold=0.05 * MM2 * scale**2))
     assert [s.type for s in result] == [s.type for s in reference]
     for s, r in zip(result, reference, strict=True):
         assert s.area == pytest.approx(r.area * scale**2, rel=0.02)
@@ -117,10 +119,10 @@ def test_noisy_ellipsoid_keeps_its_semi_axes():
     mesh = ellipsoid_mesh(semi)
     rng = np.random.default_rng(7)
     noisy = mesh.vertices + rng.normal(scale=0.1, size=mesh.vertices.shape)  # 0.1 mm
-    result = decompose(trimesh.Trimesh(noisy, mesh.faces), units="mm", threshold=0.1)
+    result = decompose(trimesh.Trimesh(noisy, mesh.faces), units="mm", threshold=0.1 * MM2)
     seg = result.segments[0]
     assert seg.type == "ellipsoid"
-    assert seg.face_count > 0.95 * len(mesh.faces)
+    assert seg.element_count > 0.95 * len(mesh.faces)
     assert np.allclose(seg.semi_axes * 1e3, semi, rtol=0.02)
     assert np.sqrt(seg.fit_error) * 1e3 == pytest.approx(0.1, rel=0.5)
 
@@ -129,15 +131,15 @@ def test_merge_tree_reads_any_threshold_exactly():
     from softgrasp.objects import builtin_object
 
     mesh = builtin_object("pet_bottle", faces=3000)
-    coarse = decompose(mesh, threshold=1.0)
-    for t in (0.3, 0.05, 0.01):
+    coarse = decompose(mesh, threshold=1.0 * MM2)
+    for t in (0.3 * MM2, 0.05 * MM2, 0.01 * MM2):
         direct = decompose(mesh, threshold=t)
         read = coarse.at(t)
-        assert np.array_equal(read.face_labels, direct.face_labels)
+        assert np.array_equal(read.labels, direct.labels)
         assert [s.type for s in read.segments] == [s.type for s in direct.segments]
-    fine = decompose(mesh, threshold=0.01)
-    for t in (0.3, 1.0, 5.0):  # coarser thresholds read from the finer decomposition
-        assert np.array_equal(fine.at(t).face_labels, decompose(mesh, threshold=t).face_labels)
+    fine = decompose(mesh, threshold=0.01 * MM2)
+    for t in (0.3 * MM2, 1.0 * MM2, 5.0 * MM2):  # coarser: read from the finer decomposition
+        assert np.array_equal(fine.at(t).labels, decompose(mesh, threshold=t).labels)
     with pytest.raises(ValueError, match="threshold"):
         coarse.at(-2.0)
 
@@ -151,8 +153,7 @@ def test_flat_grid_is_one_compact_plane():
     result = decompose(grid, units="mm")
     assert len(result.segments) == 1 and result.segments[0].type == "plane"
     # A smaller threshold read from the tree still gives one region: ties never split it.
-    threshold_mm2 = result.threshold / 1e-6
-    assert len(result.at(threshold_mm2 / 1000).segments) == 1
+    assert len(result.at(result.threshold / 1000).segments) == 1
 
 
 def test_several_shells_and_non_manifold_edges():
@@ -169,13 +170,13 @@ def test_several_shells_and_non_manifold_edges():
     assert len(ellipsoids) == 2
     assert np.allclose(ellipsoids[0].semi_axes * 1e3, [10, 12, 14], rtol=0.02)
     assert np.allclose(ellipsoids[1].semi_axes * 1e3, [5, 6, 7], rtol=0.02)
-    assert sum(s.face_count for s in result.segments) == len(faces)
+    assert sum(s.element_count for s in result.segments) == len(faces)
 
 
 def test_loaded_mesh_and_params_are_validated():
     with pytest.raises(ValueError, match="threshold"):
         decompose("duck", threshold=-1.0)
     with pytest.raises(ValueError, match="shape_weight"):
-        DecompositionParams(shape_weight=float("nan"))
+        DecompositionSettings(shape_weight=float("nan"))
     loaded = load_mesh("duck")
-    assert decompose(loaded, threshold=0.5).loaded is loaded
+    assert decompose(loaded, threshold=0.5 * MM2).surface is loaded

@@ -16,10 +16,10 @@ mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the optional extra 'sim
                              "pip install 'softgrasp[sim]'")
 
 from softgrasp.cli import main  # noqa: E402
-from softgrasp.plan_report import plan_to_dict  # noqa: E402
+from softgrasp.outputs import write_json  # noqa: E402
+from softgrasp.plan_json import plan_to_dict  # noqa: E402
 from softgrasp.planner import plan  # noqa: E402
 from softgrasp.quality import Contact  # noqa: E402
-from softgrasp.report import write_json  # noqa: E402
 from softgrasp.simulate import (  # noqa: E402
     GraspScene,
     PadSpec,
@@ -30,7 +30,7 @@ from softgrasp.simulate import (  # noqa: E402
     run_tests,
     simulate_plan,
 )
-from softgrasp.simulate.plan_check import PlannedGrasp  # noqa: E402
+from softgrasp.simulate.rebuild import PlannedGrasp  # noqa: E402
 from tests.conftest import cylinder_mesh  # noqa: E402
 
 G = 9.80665
@@ -214,7 +214,7 @@ def test_bad_input_is_an_error_that_names_it(ball_plan, tmp_path, capsys):
 
 
 def test_a_line_touch_gets_a_probe_and_a_point_touch_a_mesh_piece():
-    from softgrasp.simulate.plan_check import _mesh_piece
+    from softgrasp.simulate.rebuild import _mesh_piece
 
     cylinder = cylinder_mesh((0.02, 0.02), 0.08, sections=48)
     ball = trimesh.creation.icosphere(subdivisions=3, radius=0.02)

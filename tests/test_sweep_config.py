@@ -9,7 +9,7 @@ import pytest
 
 from softgrasp.gripper import Gripper
 from softgrasp.planner import PlanSettings
-from softgrasp.segmentation import DecompositionParams
+from softgrasp.segmentation import DecompositionSettings
 from softgrasp.sweep import PARAMETERS, ConfigError, expand_points, load_config
 from softgrasp.sweep.config import PLANNER_FIELDS
 from softgrasp.sweep.point import candidate_row, stage_inputs
@@ -73,20 +73,20 @@ def test_stage_inputs_convert_config_units_to_si(tmp_path):
         "object.noise" = 0.1
         """))
     values = expand_points(config)[0].values
-    gripper, settings, params, noise, faces = stage_inputs(values, 1e-3)
+    gripper, settings, params, objects = stage_inputs(values, 1e-3)
     assert gripper.pad_width == pytest.approx(0.030) and gripper.mu == 0.7
     assert gripper.pad_height == pytest.approx(0.038)  # untouched default
     assert settings.seam_tolerance == pytest.approx(5e-4) and settings.resolution == 24
     assert isinstance(settings.resolution, int)
-    assert params.threshold == 0.04  # decompose takes it in input units², as given
-    assert noise == pytest.approx(1e-4) and faces is None
+    assert params.threshold == pytest.approx(0.04e-6)  # mm² in the config, m² for the stage
+    assert objects.noise == pytest.approx(1e-4) and objects.faces is None
 
 
 def test_every_stage_field_is_a_parameter():
     """A field added to a stage's dataclass must be classified here (unit, kind)."""
     names = set(PARAMETERS)
     assert {f"gripper.{f.name}" for f in dataclasses.fields(Gripper)} <= names
-    assert {f"decomposition.{f.name}" for f in dataclasses.fields(DecompositionParams)} <= names
+    assert {f"decomposition.{f.name}" for f in dataclasses.fields(DecompositionSettings)} <= names
     assert set(PLANNER_FIELDS) == {f.name for f in dataclasses.fields(PlanSettings)}
     assert set(PLANNER_FIELDS.values()) <= names
 
@@ -216,7 +216,7 @@ def test_a_missing_config_file_is_named(tmp_path):
 
 
 def test_candidate_rows_have_one_schema_and_the_plan_json_names(tmp_path):
-    from softgrasp.plan_report import candidate_to_dict
+    from softgrasp.plan_json import candidate_to_dict
     from softgrasp.planner import plan
 
     path = tmp_path / "ell.stl"
@@ -224,10 +224,10 @@ def test_candidate_rows_have_one_schema_and_the_plan_json_names(tmp_path):
     result = plan(str(path), units="mm")
     statuses = {c.status for c in result.candidates}
     assert "ok" in statuses and len(statuses) > 1, "needs evaluated and rejected candidates"
-    rows = [candidate_row(candidate_to_dict(c, result)) for c in result.candidates]
+    rows = [candidate_row(c, result.surface.scale) for c in result.candidates]
     assert len({tuple(r) for r in rows}) == 1, "every candidate gives the same columns"
     best = candidate_to_dict(result.ranked[0], result)
-    row = candidate_row(best)
+    row = candidate_row(result.ranked[0], result.surface.scale)
     for key, value in best["quality"].items():  # quality values under their JSON names
         if isinstance(value, list):
             assert [row[f"{key}.{i}"] for i in range(len(value))] == value

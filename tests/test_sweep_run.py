@@ -11,7 +11,7 @@ import pytest
 
 from softgrasp.cli import main
 from softgrasp.gripper import DEFAULT_GRIPPER
-from softgrasp.plan_report import candidate_to_dict
+from softgrasp.plan_json import candidate_to_dict
 from softgrasp.planner import STATUSES, PlanSettings, plan
 from softgrasp.sweep import load_config, run_sweep
 from softgrasp.sweep import runner as runner_module

@@ -286,32 +286,48 @@ def _integrate_patch(gap_on_grid, touch, pad, depth, resolution, slide_to_contac
             positive[row, column] = True
         if not np.any(positive):
             return _no_contact(pad, depth, xs, ys, slide_offset=offset)
-        rows, columns = np.nonzero(positive)
-        # One coarse interval of margin: the patch boundary lies within it.
-        x_low, x_high = xs[max(columns.min() - 1, 0)], xs[min(columns.max() + 1, first)]
-        y_low, y_high = ys[max(rows.min() - 1, 0)], ys[min(rows.max() + 1, first)]
-        step_x, step_y = xs[1] - xs[0], ys[1] - ys[0]
-        for _ in range(MAX_WINDOW_GROWTH + 1):
-            xs = np.linspace(x_low, x_high, resolution + 1)
-            ys = np.linspace(y_low, y_high, resolution + 1)
-            grid_gap = gap_on_grid(xs, ys)
-            if slide_to_contact:
-                offset = min(offset, float(np.min(grid_gap)))
-            # A patch that reaches a window side inside the pad was under-sampled by the
-            # coarse pass (e.g. a sliver between coarse nodes): widen that side, retry.
-            reaching = depth - (grid_gap - offset) > 0.0
-            grow_left = reaching[:, 0].any() and x_low > -half_w
-            grow_right = reaching[:, -1].any() and x_high < half_w
-            grow_down = reaching[0, :].any() and y_low > -half_h
-            grow_up = reaching[-1, :].any() and y_high < half_h
-            if not (grow_left or grow_right or grow_down or grow_up):
-                break
-            x_low = max(x_low - step_x, -half_w) if grow_left else x_low
-            x_high = min(x_high + step_x, half_w) if grow_right else x_high
-            y_low = max(y_low - step_y, -half_h) if grow_down else y_low
-            y_high = min(y_high + step_y, half_h) if grow_up else y_high
-            step_x, step_y = 2 * step_x, 2 * step_y  # reach the pad's edge in a few tries
+        xs, ys, grid_gap, offset = _refined_window(gap_on_grid, pad, xs, ys, positive, offset,
+                                                   depth, resolution, slide_to_contact)
+    return _patch_on_grid(pad, depth, xs, ys, grid_gap, offset)
 
+
+def _refined_window(gap_on_grid, pad, xs, ys, positive, offset, depth, resolution,
+                    slide_to_contact):
+    """The grid of ``resolution`` intervals over the patch's bounding box (with one coarse
+    interval of margin), widened while the patch reaches a side inside the pad."""
+    half_w, half_h = pad.width / 2, pad.height / 2
+    first = len(xs) - 1
+    rows, columns = np.nonzero(positive)
+    # One coarse interval of margin: the patch boundary lies within it.
+    x_low, x_high = xs[max(columns.min() - 1, 0)], xs[min(columns.max() + 1, first)]
+    y_low, y_high = ys[max(rows.min() - 1, 0)], ys[min(rows.max() + 1, first)]
+    step_x, step_y = xs[1] - xs[0], ys[1] - ys[0]
+    for _ in range(MAX_WINDOW_GROWTH + 1):
+        xs = np.linspace(x_low, x_high, resolution + 1)
+        ys = np.linspace(y_low, y_high, resolution + 1)
+        grid_gap = gap_on_grid(xs, ys)
+        if slide_to_contact:
+            offset = min(offset, float(np.min(grid_gap)))
+        # A patch that reaches a window side inside the pad was under-sampled by the
+        # coarse pass (e.g. a sliver between coarse nodes): widen that side, retry.
+        reaching = depth - (grid_gap - offset) > 0.0
+        grow_left = reaching[:, 0].any() and x_low > -half_w
+        grow_right = reaching[:, -1].any() and x_high < half_w
+        grow_down = reaching[0, :].any() and y_low > -half_h
+        grow_up = reaching[-1, :].any() and y_high < half_h
+        if not (grow_left or grow_right or grow_down or grow_up):
+            break
+        x_low = max(x_low - step_x, -half_w) if grow_left else x_low
+        x_high = min(x_high + step_x, half_w) if grow_right else x_high
+        y_low = max(y_low - step_y, -half_h) if grow_down else y_low
+        y_high = min(y_high + step_y, half_h) if grow_up else y_high
+        step_x, step_y = 2 * step_x, 2 * step_y  # reach the pad's edge in a few tries
+    return xs, ys, grid_gap, offset
+
+
+def _patch_on_grid(pad, depth, xs, ys, grid_gap, offset) -> ContactPatch:
+    """The patch's integrals on the final grid of gaps."""
+    half_w, half_h = pad.width / 2, pad.height / 2
     # Unclipped, so that the area sees where the interpolant crosses zero; a line that
     # misses the surface counts as a full depth clear of it.
     signed = np.where(np.isfinite(grid_gap), depth - (grid_gap - offset), -depth)

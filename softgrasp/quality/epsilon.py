@@ -365,23 +365,8 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
         ``value`` (N, with torques divided by ``torque_scale``), ``lower``, ``upper``,
         ``status``, the weakest ``direction`` and work counters.
     """
-    contacts = validate_contacts(contacts)
-    center = validate_center(center)
-    torque_scale = validate_torque_scale(torque_scale)
-    if norm not in NORMS:
-        raise ValueError(f"norm must be one of {NORMS}, got {norm!r}")
-    tol = _finite_scalar(tol, "tol", minimum=0.0, strict=True)
-    validate_backend(backend)
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
-            or max_iterations < 1:
-        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
-    if method == "facet_pairs" and (
-            len(contacts) != 2 or any(contact.cone_dimension != 4 for contact in contacts)):
-        raise ValueError(
-            "method='facet_pairs' needs exactly two soft contacts with mu > 0 and en > 0, "
-            f"got {[(c.model, c.mu, c.en) for c in contacts]!r}")
+    contacts, center, torque_scale, tol = _checked_arguments(
+        contacts, center, torque_scale, norm, tol, backend, max_iterations, method)
     c, B = unit_wrench_sets(contacts, center, torque_scale)
     space = WrenchSpace(c, B, norm)
     pairs = (method != "qhull" and len(contacts) == 2
@@ -392,23 +377,10 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
     values = space.support(samples)
     best = int(np.argmin(values))
     u_best, upper = samples[best], float(values[best])
-
-    generators = space.M.transpose(1, 0, 2).reshape(6, -1)
-    singular = np.linalg.svd(generators, compute_uv=False)
-    margin = _closure_margin(space, backend)
+    not_closed = _unless_force_closure(space, backend, u_best, upper, chosen)
+    if not_closed is not None:
+        return not_closed
     solves = 1
-    if not np.isfinite(margin):
-        return EpsilonResult(np.nan, 0.0, upper, "solver_error: closure test", u_best, 0,
-                             solves, chosen)
-    closed = singular[-1] > _RANK_TOLERANCE * singular[0] and margin > _CLOSURE_TOLERANCE
-    if not closed:
-        if singular[-1] <= _RANK_TOLERANCE * singular[0]:
-            null = np.linalg.svd(generators)[0][:, -1]
-            null_value = float(space.support(null[None])[0])
-            if null_value < upper:
-                u_best, upper = null, null_value
-        return EpsilonResult(0.0, 0.0, upper, "not_force_closure", u_best, 0, solves, chosen)
-
     if pairs:
         bounds = two_finger_bounds(TwoContactGeometry(c, B), space.support, upper, u_best,
                                    tol, max_iterations, norm)
@@ -433,6 +405,47 @@ def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="cl
         space, u_best, upper, tol, backend, max_iterations, samples)
     solves += used
     return EpsilonResult(upper, lower, upper, status, u_best, hull_size, solves, chosen)
+
+
+def _checked_arguments(contacts, center, torque_scale, norm, tol, backend, max_iterations,
+                       method):
+    contacts = validate_contacts(contacts)
+    center = validate_center(center)
+    torque_scale = validate_torque_scale(torque_scale)
+    if norm not in NORMS:
+        raise ValueError(f"norm must be one of {NORMS}, got {norm!r}")
+    tol = _finite_scalar(tol, "tol", minimum=0.0, strict=True)
+    validate_backend(backend)
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
+            or max_iterations < 1:
+        raise ValueError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+    if method == "facet_pairs" and (
+            len(contacts) != 2 or any(contact.cone_dimension != 4 for contact in contacts)):
+        raise ValueError(
+            "method='facet_pairs' needs exactly two soft contacts with mu > 0 and en > 0, "
+            f"got {[(c.model, c.mu, c.en) for c in contacts]!r}")
+    return contacts, center, torque_scale, tol
+
+
+def _unless_force_closure(space, backend, u_best, upper, chosen) -> EpsilonResult | None:
+    """The result of a grasp that is not force closure (or whose closure test failed),
+    or None when it is."""
+    generators = space.M.transpose(1, 0, 2).reshape(6, -1)
+    singular = np.linalg.svd(generators, compute_uv=False)
+    margin = _closure_margin(space, backend)
+    if not np.isfinite(margin):
+        return EpsilonResult(np.nan, 0.0, upper, "solver_error: closure test", u_best, 0,
+                             1, chosen)
+    if singular[-1] > _RANK_TOLERANCE * singular[0] and margin > _CLOSURE_TOLERANCE:
+        return None
+    if singular[-1] <= _RANK_TOLERANCE * singular[0]:
+        null = np.linalg.svd(generators)[0][:, -1]
+        null_value = float(space.support(null[None])[0])
+        if null_value < upper:
+            u_best, upper = null, null_value
+    return EpsilonResult(0.0, 0.0, upper, "not_force_closure", u_best, 0, 1, chosen)
 
 
 def _qhull_bounds(space, u_best, upper, tol, backend, max_iterations, samples):

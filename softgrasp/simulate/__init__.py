@@ -7,7 +7,9 @@ planned soft contacts (``mu``, ``en``) and measures the load at which the object
   :func:`build_model` (the MJCF of two force-driven pads and the object);
 - :mod:`softgrasp.simulate.slip`: :func:`ramp_test` and :func:`hold_test`, slip detected
   from relative velocities at the pads;
-- :mod:`softgrasp.simulate.plan_check`: :func:`simulate_plan` (plan JSON + candidate rank ->
+- :mod:`softgrasp.simulate.rebuild`: :func:`grasp_from_candidate` (a candidate and its
+  surface -> the scene), :func:`grasp_from_plan` (the same from a plan JSON);
+- :mod:`softgrasp.simulate.plan_check`: :func:`simulate_plan` (plan + candidate rank ->
   ``grip``, ``torsion`` and ``worst`` tests, each predicted / simulated / ratio).
 
 SI units throughout (m, N, N·m). ``mujoco`` is imported only when a model is built, so
@@ -16,13 +18,17 @@ this package imports without it.
 
 from softgrasp.simulate.plan_check import (
     TESTS,
-    PlanFieldError,
     SimulationReport,
     SlipTest,
-    grasp_from_plan,
     predictions,
     run_tests,
     simulate_plan,
+)
+from softgrasp.simulate.rebuild import (
+    PlanFieldError,
+    PlannedGrasp,
+    grasp_from_candidate,
+    grasp_from_plan,
 )
 from softgrasp.simulate.scene import (
     CONTACT_PIECES,
@@ -40,12 +46,14 @@ __all__ = [
     "HoldResult",
     "PadSpec",
     "PlanFieldError",
+    "PlannedGrasp",
     "RampResult",
     "SimSettings",
     "SimulationReport",
     "SlipRig",
     "SlipTest",
     "build_model",
+    "grasp_from_candidate",
     "grasp_from_plan",
     "hold_test",
     "predictions",

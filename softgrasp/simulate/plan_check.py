@@ -26,29 +26,22 @@ each pad's soft contact (``mu`` and ``en`` from the plan), and runs
 
 Each result carries ``predicted``, ``simulated`` and ``ratio = simulated / predicted``.
 
-Two kinds of collision piece (``pieces``): ``"mesh"`` (default) collides each pad with the
-convex hull of the object's vertices under it (the first touch of a flat pad is on that
-hull), so MuJoCo's contact point is where the rigid mesh first touches the pad (where
-that touch is a line or a face, a faceted cylinder, one contact point would land anywhere
-on it, and the pad gets a probe instead: ``details["pieces_used"]``); ``"probe"`` puts a
-sphere tangent to the pad at the planned contact point (the Winkler centre of pressure),
-which checks the quality model alone. MuJoCo takes ``en`` as an
-input: nothing here checks the eccentricity itself.
+The grasp is rebuilt by :mod:`softgrasp.simulate.rebuild` (collision pieces ``"mesh"`` or
+``"probe"`` are described there). MuJoCo takes ``en`` as an input: nothing here checks the
+eccentricity itself.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import os
 import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..mesh import LoadedMesh, MeshError, load_mesh, unit_scale
 from ..quality import Contact, min_effort, wrench_ball
-from .scene import CONTACT_PIECES, STANDARD_GRAVITY, GraspScene, PadSpec, SimSettings
+from .rebuild import PlanFieldError, PlannedGrasp, grasp_from_plan
+from .scene import STANDARD_GRAVITY, SimSettings
 from .slip import hold_test, ramp_test
 
 __all__ = ["TESTS", "PlanFieldError", "SimulationReport", "SlipTest", "grasp_from_plan",
@@ -56,17 +49,6 @@ __all__ = ["TESTS", "PlanFieldError", "SimulationReport", "SlipTest", "grasp_fro
 
 TESTS = ("grip", "torsion", "worst")
 GRIP_FACTORS = (0.9, 1.1)
-# Vertices within this fraction of the press depth of the first touch touch with it (MuJoCo's
-# stiff contacts penetrate about 0.1-0.2 mm); spread over more than this fraction of the
-# pad's smaller side, they make a line or face touch.
-TOUCH_TOLERANCE = 0.05
-LINE_TOUCH = 0.25
-
-
-class PlanFieldError(ValueError):
-    """A plan that lacks what the simulation needs; the message names the field."""
-
-
 @dataclass(frozen=True)
 class SlipTest:
     """One slip test: the prediction, MuJoCo's value and their ratio.
@@ -183,260 +165,6 @@ def _plain(value):
     if isinstance(value, (float, np.floating)):
         return _num(value)
     return value
-
-
-# --------------------------------------------------------------------------------------
-# Reading the plan
-# --------------------------------------------------------------------------------------
-
-
-def _field(data, path: str, where: str = "plan"):
-    value = data
-    for key in path.split("."):
-        if not isinstance(value, dict) or key not in value or value[key] is None:
-            raise PlanFieldError(f"{where}: missing field {path!r}, which the simulation "
-                                 f"needs (is this the JSON of 'softgrasp plan'?)")
-        value = value[key]
-    return value
-
-
-def _vector_field(data, path: str, where: str, size: int = 3) -> np.ndarray:
-    value = _field(data, path, where)
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise PlanFieldError(f"{where}: field {path!r} must be {size} numbers, "
-                             f"got {value!r}") from None
-    if array.shape != (size,) or not np.all(np.isfinite(array)):
-        raise PlanFieldError(f"{where}: field {path!r} must be {size} finite numbers, "
-                             f"got {value!r}")
-    return array
-
-
-def _number_field(data, path: str, where: str, positive: bool = True) -> float:
-    value = _field(data, path, where)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(
-            value) or (positive and value <= 0):
-        kind = "a positive number" if positive else "a number"
-        raise PlanFieldError(f"{where}: field {path!r} must be {kind}, got {value!r}")
-    return float(value)
-
-
-def read_plan(plan) -> tuple[dict, str | None]:
-    """The plan as a dict and the folder it came from (for relative mesh paths)."""
-    if isinstance(plan, dict):
-        return plan, None
-    if hasattr(plan, "candidates") and hasattr(plan, "segmentation"):
-        from ..plan_report import plan_to_dict
-
-        return plan_to_dict(plan), None
-    path = os.fspath(plan)
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return json.load(fh), os.path.dirname(os.path.abspath(path))
-    except FileNotFoundError:
-        raise PlanFieldError(f"{path}: no such plan file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise PlanFieldError(f"{path}: not a JSON plan ({exc})") from None
-
-
-def _candidate(data: dict, rank) -> dict:
-    if isinstance(rank, bool) or not isinstance(rank, (int, np.integer)):
-        raise PlanFieldError(f"candidate: the rank must be an integer >= 1, got {rank!r}")
-    candidates = _field(data, "candidates")
-    if not isinstance(candidates, list):
-        raise PlanFieldError(f"plan: field 'candidates' must be a list, got {candidates!r}")
-    ranks = sorted(c.get("rank") for c in candidates
-                   if isinstance(c, dict) and isinstance(c.get("rank"), int))
-    for c in candidates:
-        if isinstance(c, dict) and c.get("rank") == rank:
-            return c
-    available = f"ranks 1..{ranks[-1]}" if ranks else "no ranked (ok) candidate"
-    raise PlanFieldError(f"candidate: rank {rank!r} is not in the plan ({available})")
-
-
-def _load_object_mesh(data: dict, folder: str | None, mesh) -> LoadedMesh:
-    units = _field(data, "units")
-    if mesh is not None:
-        return mesh if isinstance(mesh, LoadedMesh) else load_mesh(mesh, units)
-    source = _field(data, "source")
-    tried = [source]
-    if folder and not os.path.isabs(source):
-        tried.append(os.path.join(folder, source))
-    error = None
-    for path in tried:
-        try:
-            return load_mesh(path, units)
-        except MeshError as exc:
-            error = exc
-    raise PlanFieldError(f"plan: field 'source' ({source!r}) cannot be reloaded to rebuild "
-                         f"the object: {error}")
-
-
-def _inertia(loaded: LoadedMesh, mass: float, center: np.ndarray) -> np.ndarray:
-    """Inertia about ``center`` (kg·m²) of the solid mesh (its convex hull if open)."""
-    mesh = loaded.mesh if loaded.mesh.is_watertight else loaded.mesh.convex_hull
-    unit = mesh.moment_inertia  # density 1, about mesh.center_mass
-    volume = float(mesh.volume)
-    offset = np.asarray(center, dtype=float) - np.asarray(mesh.center_mass, dtype=float)
-    inertia = unit * (mass / volume)
-    return inertia + mass * (offset @ offset * np.eye(3) - np.outer(offset, offset))
-
-
-def _mesh_piece(vertices: np.ndarray, position, closing, across, approach, width, height,
-                outward: float, band: float):
-    """Vertices under a pad's footprint within ``band`` of its first touch, and the touch.
-
-    ``outward`` is +1 for the pad on the ``+closing`` side. Returns ``(piece, touch,
-    reason)`` with ``touch`` the pad face's coordinate along ``closing``; ``piece`` is
-    None, with the ``reason``, when no solid piece of at least four non-coplanar points
-    lies under the pad, or when the mesh first touches the pad along a line or a face
-    (a faceted cylinder): MuJoCo's one contact point would then land anywhere on it.
-    """
-    from scipy.spatial import ConvexHull, QhullError
-
-    rel = vertices - position
-    inside = (np.abs(rel @ across) <= 0.5 * width) & (np.abs(rel @ approach) <= 0.5 * height)
-    along = outward * (rel[inside] @ closing)
-    if along.size == 0:
-        return None, None, "no mesh vertex under the pad"
-    top = float(along.max())
-    touching = vertices[inside][along >= top - TOUCH_TOLERANCE * band]
-    spread = float(np.max(np.linalg.norm(touching - touching[0], axis=1)))
-    if spread > LINE_TOUCH * min(width, height):
-        return None, float(position @ closing + outward * top), (
-            f"the mesh touches the pad along a line or face {spread * 1e3:.1f} mm long")
-    for widen in (1, 2, 4, 8):
-        chosen = vertices[inside][along >= top - widen * band]
-        if len(chosen) >= 4:
-            try:
-                hull = ConvexHull(chosen)
-            except QhullError:
-                continue
-            return chosen[hull.vertices], float(position @ closing + outward * top), ""
-    return None, float(position @ closing + outward * top), "no solid piece under the pad"
-
-
-@dataclass(frozen=True)
-class PlannedGrasp:
-    """What the plan says about one candidate, in SI units (see :func:`grasp_from_plan`)."""
-
-    scene: GraspScene
-    contacts: tuple
-    min_grip_force: float
-    epsilon: float
-    epsilon_tol: float
-    epsilon_iterations: int
-    rank: int
-    index: int
-    source: str
-    units: str
-    notes: tuple
-    pieces_used: tuple = ("probe", "probe")
-
-
-def grasp_from_plan(plan, rank: int, pieces: str = "mesh", mesh=None) -> PlannedGrasp:
-    """Rebuild candidate ``rank`` of a plan as a :class:`GraspScene` (SI units).
-
-    Parameters
-    ----------
-    plan : path, dict or PlanResult
-    rank : int
-        The candidate's rank (1 = best).
-    pieces : {"mesh", "probe"}
-        Collision pieces (see the module docstring).
-    mesh : LoadedMesh, trimesh.Trimesh or path, optional
-        The object, when it should not be reloaded from the plan's ``source``.
-
-    Raises
-    ------
-    PlanFieldError
-        A missing or malformed field (named), a rank not in the plan, an object that
-        cannot be reloaded or does not match the plan.
-    """
-    if pieces not in CONTACT_PIECES:
-        raise ValueError(f"pieces: must be one of {CONTACT_PIECES}, got {pieces!r}")
-    data, folder = read_plan(plan)
-    if not isinstance(data, dict):
-        raise PlanFieldError(f"plan: must be a JSON object, got {type(data).__name__}")
-    units = _field(data, "units")
-    try:
-        k = unit_scale(units)  # metres per plan unit
-    except ValueError as exc:
-        raise PlanFieldError(f"plan: field 'units': {exc}") from None
-    candidate = _candidate(data, rank)
-    where = f"candidate rank {rank}"
-    if candidate.get("status") != "ok":
-        raise PlanFieldError(f"{where}: status {candidate.get('status')!r}, only 'ok' "
-                             f"candidates can be simulated")
-    width = _number_field(data, "gripper.pad_width", "plan") * k
-    height = _number_field(data, "gripper.pad_height", "plan") * k
-    thickness = _number_field(data, "gripper.pad_thickness", "plan") * k
-    press = _number_field(data, "gripper.press_depth", "plan") * k
-    mu = _number_field(data, "gripper.mu", "plan", positive=False)
-    com = _vector_field(data, "object.center_of_mass", "plan") * k
-    mass = _number_field(data, "object.mass", "plan")
-    torque_scale = _number_field(data, "object.torque_scale", "plan") * k
-    gravity = _vector_field(data, "evaluation.gravity", "plan")
-    gravity = gravity / np.linalg.norm(gravity)
-    position = _vector_field(candidate, "position", where) * k
-    approach = _vector_field(candidate, "approach", where)
-    closing = _vector_field(candidate, "closing", where)
-    across = np.cross(approach, closing)
-    contacts_data = _field(candidate, "contacts", where)
-    if not isinstance(contacts_data, list) or len(contacts_data) != 2:
-        raise PlanFieldError(f"{where}: field 'contacts' must list the two pads' contacts")
-    min_grip = _number_field(candidate, "quality.min_grip_force", where)
-    epsilon = _number_field(candidate, "quality.epsilon", where, positive=False)
-    evaluation = data.get("evaluation", {})
-    tol = float(evaluation.get("epsilon_tol") or 1e-2)
-    iterations = int(evaluation.get("epsilon_iterations") or 10)
-
-    loaded = _load_object_mesh(data, folder, mesh)
-    if abs(loaded.scale - k) > 1e-12 * k:
-        raise PlanFieldError(f"plan: field 'units' ({units!r}) differs from the mesh's "
-                             f"({loaded.units!r})")
-    vertices = np.asarray(loaded.mesh.vertices, dtype=float)
-    extent = float(np.ptp(vertices, axis=0).max())
-    center_check = (np.asarray(loaded.mesh.center_mass) if loaded.mesh.is_watertight
-                    else com)
-    if np.linalg.norm(center_check - com) > 1e-6 * extent:
-        raise PlanFieldError(f"plan: field 'source' ({data.get('source')!r}) reloads to a "
-                             f"mesh whose centre of mass is not the plan's "
-                             f"object.center_of_mass; the file has changed")
-    inertia = _inertia(loaded, mass, com)
-
-    pads, contacts, notes, pieces_used = [], [], [], []
-    curvatures = np.asarray(candidate.get("curvatures") or [0.0, 0.0], dtype=float) / k
-    probe_radius = float(np.clip(1.0 / max(float(np.max(curvatures)), 1e-9), 1e-3, 0.1))
-    for i, contact in enumerate(contacts_data, start=1):
-        cw = f"{where}, contacts[{i - 1}]"
-        point = _vector_field(contact, "point", cw) * k
-        normal = _vector_field(contact, "normal", cw)
-        normal = normal / np.linalg.norm(normal)
-        en = _number_field(contact, "en", cw, positive=False) * k
-        outward = 1.0 if i == 1 else -1.0
-        piece = None
-        touch = float(point @ closing)
-        used = "probe"
-        if pieces == "mesh":
-            piece, mesh_touch, reason = _mesh_piece(vertices, position, closing, across,
-                                                    approach, width, height, outward, press)
-            if piece is None:
-                notes.append(f"pad {i}: {reason}; a probe sphere at the planned contact "
-                             f"point is used instead")
-            else:
-                touch, used = mesh_touch, "mesh"
-        pieces_used.append(used)
-        face = position + (touch - position @ closing) * closing
-        pads.append(PadSpec(face, normal, across, width, height, thickness, mu, en, point,
-                            piece, probe_radius))
-        contacts.append(Contact(point, normal, mu, en, "soft"))
-    scene = GraspScene(mass, com, inertia, gravity, tuple(pads), torque_scale,
-                       label=f"{os.path.basename(str(data.get('source', 'plan')))}_rank{rank}")
-    return PlannedGrasp(scene, tuple(contacts), min_grip, epsilon, tol, iterations, int(rank),
-                        int(candidate.get("index", -1)), str(data.get("source")), units,
-                        tuple(notes), tuple(pieces_used))
 
 
 # --------------------------------------------------------------------------------------

@@ -29,10 +29,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["CONTACT_PIECES", "GraspScene", "PadSpec", "SimSettings", "build_model"]
+from ..planner.settings import STANDARD_GRAVITY
+
+__all__ = ["CONTACT_PIECES", "STANDARD_GRAVITY", "GraspScene", "PadSpec", "SimSettings",
+           "build_model"]
 
 CONTACT_PIECES = ("mesh", "probe")
-STANDARD_GRAVITY = 9.80665  # m/s²
 
 
 def import_mujoco():

@@ -5,11 +5,12 @@ worker). It never raises for a problem of the point itself: a mesh that cannot b
 a decomposition or planner error, come back as ``outcome = "failed"`` with the error, so
 one broken object never stops a sweep.
 
-Row columns (``results.csv``): the candidate as in the plan JSON
-(:func:`softgrasp.plan_report.candidate_to_dict`), flattened. The quality values are lifted
-to the top level under their JSON names (``epsilon``, ``epsilon_ciocarlie``,
-``epsilon_point``, ``epsilon_fc``, ``min_grip_force``, ...); every other nested field is
-its JSON path joined by dots and list items by their index (``position.0``,
+Row columns (``results.csv``): the candidate as in the plan JSON (the plan model of
+:mod:`softgrasp.planner.results`, written by :mod:`softgrasp.records`), flattened. The
+quality values are lifted to the top level under their JSON names (``epsilon``,
+``epsilon_ciocarlie``, ``epsilon_point``, ``epsilon_fc``, ``min_grip_force``, ...); every
+other nested field is its JSON path joined by dots and list items by their index
+(``position.0``,
 ``contacts.1.en``, ``contacts.0.quadric.model``, ``epsilon_bounds.1``); a list of names
 (``collision_parts``) is one space-separated string. Lengths are in the config's units.
 """
@@ -24,113 +25,64 @@ from collections import OrderedDict
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from .config import PARAMETERS, PLANNER_FIELDS, PointTask
+from ..objects import builtin_object
+from ..planner import Candidate, PlanResult, plan
+from ..records import flatten, to_plain
+from ..segmentation import Segmentation, decompose
+from ..shapes import GRASPABLE_TYPES
+from ..surface import MeshSurface, Surface, load_mesh, load_surface
+from ..units import unit_scale
+from .config import PointTask, stage_inputs
 
 __all__ = ["candidate_row", "load_object", "run_point", "stage_inputs"]
 
-# Fixed-length vectors of the plan JSON, so a null one still gives its columns.
-_VECTOR_LENGTHS = {"position": 3, "approach": 3, "closing": 3, "curvatures": 2, "point": 3,
-                   "normal": 3, "semi_axes": 2, "half_sides": 2, "epsilon_bounds": 2,
-                   "epsilon_ciocarlie_bounds": 2}
-_QUADRIC_KEYS = ("model", "area", "semi_axes", "half_sides", "en", "en_ciocarlie")
 _CACHE_SIZE = 4
 _segmentations: OrderedDict = OrderedDict()
 
 
-def stage_inputs(values: dict, metres_per_unit: float):
-    """The stage inputs of one point from its parameter values (config units).
+def load_object(task: PointTask) -> Surface:
+    """The point's object as a surface reporting in ``task.units``.
 
-    Returns
-    -------
-    gripper : softgrasp.gripper.Gripper
-    settings : softgrasp.planner.PlanSettings
-    decomposition : softgrasp.segmentation.DecompositionParams
-        ``threshold`` stays in config units² (``decompose`` converts it).
-    noise : float
-        Vertex noise, m.
-    faces : int or None
-
-    Raises
-    ------
-    ValueError
-        A combination a stage rejects (the message names the field).
+    Files go through :func:`softgrasp.surface.load_surface` (a mesh file gives a mesh
+    surface, a cloud file a cloud surface). Built-in objects are generated in their own
+    units (mm) and then report in the config's units (the geometry itself is in metres
+    either way).
     """
-    from ..gripper import DEFAULT_GRIPPER
-    from ..planner import PlanSettings
-    from ..segmentation import DecompositionParams
-
-    def si(name):
-        value = values[name]
-        if value is None:
-            return None
-        if PARAMETERS[name].kind == "vector":
-            return np.asarray(value, dtype=float)
-        if PARAMETERS[name].kind == "int":
-            return value
-        return value * PARAMETERS[name].scale(metres_per_unit)
-
-    gripper = DEFAULT_GRIPPER.replace(**{
-        p.field: si(n) for n, p in PARAMETERS.items() if p.namespace == "gripper"})
-    settings = PlanSettings(**{f: si(n) for f, n in PLANNER_FIELDS.items()})
-    decomposition = DecompositionParams(**{
-        p.field: values[n] for n, p in PARAMETERS.items() if p.namespace == "decomposition"})
-    return gripper, settings, decomposition, si("object.noise"), values["object.faces"]
-
-
-def load_object(task: PointTask):
-    """The point's object as a :class:`softgrasp.mesh.LoadedMesh` reporting in ``task.units``.
-
-    Files go through :func:`softgrasp.pointcloud.load_surface`, the loader
-    :func:`softgrasp.segmentation.decompose` (and so :func:`softgrasp.plan`) uses: a mesh
-    file gives a LoadedMesh, a cloud file a LoadedCloud. Built-in objects are generated in
-    their own units (mm) and then report in the config's units (the geometry itself is in
-    metres either way).
-    """
-    from ..mesh import load_mesh
-    from ..objects import builtin_object
-    from ..pointcloud import load_surface
-
     spec = task.object
     if spec.kind == "builtin":
-        faces = task.values.get("object.faces")
-        built = builtin_object(spec.name, faces)
+        built = builtin_object(spec.name, task.values.get("object.faces"))
         loaded = load_mesh(built, built.metadata.get("units", "mm"))
-        loaded = dataclasses.replace(loaded, units=task.units, source=spec.name)
-    else:
-        loaded = load_surface(spec.path, task.units)
-        loaded = dataclasses.replace(loaded, source=spec.name)
-    return loaded
+        return dataclasses.replace(loaded, units=task.units, source=spec.name)
+    return dataclasses.replace(load_surface(spec.path, task.units), source=spec.name)
 
 
-def _with_noise(loaded, noise_m: float, task: PointTask):
+def _with_noise(surface: Surface, noise_m: float, task: PointTask) -> Surface:
     """Every vertex displaced by N(0, noise²) per axis, seeded by the sweep seed and object."""
     if not noise_m:
-        return loaded
-    if getattr(loaded, "element", "face") != "face":
+        return surface
+    if not isinstance(surface, MeshSurface):
         raise ValueError(f"object.noise: applies to meshes; {task.object.name!r} is a point "
                          "cloud (add the noise to the cloud's file instead)")
     import trimesh
 
     entropy = [task.seed, int(task.object.digest.encode().hex()[:15], 16)]
     rng = np.random.default_rng(np.random.SeedSequence(entropy))
-    mesh = loaded.mesh
+    mesh = surface.mesh
     vertices = mesh.vertices + rng.normal(0.0, noise_m, size=mesh.vertices.shape)
     noisy = trimesh.Trimesh(vertices, mesh.faces, process=False, validate=False)
     noisy.metadata.update(mesh.metadata)
-    return dataclasses.replace(loaded, mesh=noisy)
+    return dataclasses.replace(surface, mesh=noisy)
 
 
-def _segmentation(task: PointTask, decomposition, noise_m: float, faces):
+def _segmentation(task: PointTask, decomposition, objects) -> Segmentation:
     """The decomposition of the point's object, shared by points that differ only in
     gripper, contact or planner parameters (the stages are deterministic)."""
-    from ..segmentation import decompose
-
-    key = (task.object, task.units, task.seed, noise_m, faces, decomposition)
+    key = (task.object, task.units, task.seed, objects, decomposition)
     if key in _segmentations:
         _segmentations.move_to_end(key)
         return _segmentations[key]
-    loaded = _with_noise(load_object(task), noise_m, task)
-    segmentation = decompose(loaded, params=decomposition)
+    surface = _with_noise(load_object(task), objects.noise, task)
+    segmentation = decompose(surface, settings=decomposition)
     _segmentations[key] = segmentation
     while len(_segmentations) > _CACHE_SIZE:
         _segmentations.popitem(last=False)
@@ -149,62 +101,50 @@ def run_point(task: PointTask) -> dict:
         number of regions, fit errors, best epsilon); when failed ``error`` (type and
         message) and ``traceback`` (its last lines).
     """
-    from ..plan_report import candidate_to_dict
-    from ..planner import plan
-
     start = time.perf_counter()
     # One BLAS thread in every executor: threaded reductions can round differently with
     # the thread count, and the table must be the same bit for bit wherever it ran.
     with threadpool_limits(limits=1):
-        return _run_point(task, start, plan, candidate_to_dict)
+        try:
+            return _run_point(task, start)
+        except Exception as exc:  # a point's failure is data, never the end of the sweep
+            lines = traceback.format_exception(type(exc), exc, exc.__traceback__)
+            return {
+                "point_id": task.point_id,
+                "outcome": "failed",
+                "seconds": time.perf_counter() - start,
+                "values": dict(task.values),
+                "error_type": type(exc).__name__,
+                "error": f"{type(exc).__name__}: {exc}",
+                "traceback": "".join(lines[-3:]).strip(),
+            }
 
 
-def _run_point(task, start, plan, candidate_to_dict) -> dict:
-    try:
-        scale = _metres_per_unit(task.units)
-        gripper, settings, decomposition, noise, faces = stage_inputs(task.values, scale)
-        segmentation = _segmentation(task, decomposition, noise, faces)
-        result = plan(segmentation, gripper=gripper, settings=settings)
-        k = 1.0 / scale
-        used = dict(task.values)
-        used["decomposition.threshold"] = float(f"{segmentation.threshold * k * k:.12g}")
-        chosen = [c for c in result.candidates
-                  if task.candidates == "all" or c.status == "ok"]
-        rows = [candidate_row(candidate_to_dict(c, result)) for c in chosen]
-        columns = list(rows[0]) if rows else []
-        return {
-            "point_id": task.point_id,
-            "outcome": "done",
-            "seconds": time.perf_counter() - start,
-            "values": used,
-            "columns": columns,
-            "rows": [[row[c] for c in columns] for row in rows],
-            "message": result.message,
-            "counts": result.counts(),
-            "summary": _summary(segmentation, result, k),
-        }
-    except Exception as exc:  # a point's failure is data, never the end of the sweep
-        lines = traceback.format_exception(type(exc), exc, exc.__traceback__)
-        return {
-            "point_id": task.point_id,
-            "outcome": "failed",
-            "seconds": time.perf_counter() - start,
-            "values": dict(task.values),
-            "error_type": type(exc).__name__,
-            "error": f"{type(exc).__name__}: {exc}",
-            "traceback": "".join(lines[-3:]).strip(),
-        }
+def _run_point(task: PointTask, start: float) -> dict:
+    scale = unit_scale(task.units)
+    gripper, settings, decomposition, objects = stage_inputs(task.values, scale)
+    segmentation = _segmentation(task, decomposition, objects)
+    result = plan(segmentation, gripper=gripper, settings=settings)
+    k = 1.0 / scale
+    used = dict(task.values)
+    used["decomposition.threshold"] = float(f"{segmentation.threshold * k * k:.12g}")
+    chosen = [c for c in result.candidates if task.candidates == "all" or c.status == "ok"]
+    rows = [candidate_row(c, scale) for c in chosen]
+    columns = list(rows[0]) if rows else []
+    return {
+        "point_id": task.point_id,
+        "outcome": "done",
+        "seconds": time.perf_counter() - start,
+        "values": used,
+        "columns": columns,
+        "rows": [[row[c] for c in columns] for row in rows],
+        "message": result.message,
+        "counts": result.counts(),
+        "summary": _summary(segmentation, result, k),
+    }
 
 
-def _metres_per_unit(units: str) -> float:
-    from ..mesh import unit_scale
-
-    return unit_scale(units)
-
-
-def _summary(segmentation, result, k: float) -> dict:
-    from ..postures import GRASPABLE_TYPES
-
+def _summary(segmentation: Segmentation, result: PlanResult, k: float) -> dict:
     segments = segmentation.segments
     areas = np.array([s.area for s in segments])
     errors = np.array([s.fit_error for s in segments])
@@ -215,42 +155,18 @@ def _summary(segmentation, result, k: float) -> dict:
         "graspable_regions": len(graspable),
         "fit_error_mean": float(np.sum(areas * errors) / np.sum(areas)) * k * k,
         "fit_error_max": float(np.max(errors)) * k * k,
-        "faces": int(len(segmentation.face_labels)),
-        "best_epsilon": None if best is None else best.epsilon,
+        "faces": int(len(segmentation.labels)),
+        "best_epsilon": None if best is None else float(best.epsilon.value),
         "best_index": result.ranked[0].index if result.ranked else None,
     }
 
 
-def candidate_row(candidate: dict) -> dict:
-    """One plan-JSON candidate as a flat row (see the module docstring)."""
-    row = {}
-    quality = candidate.get("quality") or {}
-    for key, value in candidate.items():
-        if key == "quality":
-            continue
-        if key == "contacts":
-            for i, contact in enumerate(value):
-                _flatten(contact, f"contacts.{i}", row)
-        else:
-            _flatten(value, key, row)
-    for key, value in quality.items():
-        _flatten(value, key, row)
+def candidate_row(candidate: Candidate, metres_per_unit: float = 1.0) -> dict:
+    """One candidate as a flat row (see the module docstring), lengths in units of
+    ``metres_per_unit`` metres: the plan JSON's candidate with its quality values lifted
+    to the top level, every column present whatever the status."""
+    data = to_plain(candidate, metres_per_unit, expand_none=True)
+    quality = data.pop("quality")
+    row = flatten(data)
+    row.update(flatten(quality))
     return row
-
-
-def _flatten(value, key: str, row: dict) -> None:
-    name = key.rsplit(".", 1)[-1]
-    if value is None and name in _VECTOR_LENGTHS:
-        value = [None] * _VECTOR_LENGTHS[name]
-    if value is None and name == "quadric":
-        value = dict.fromkeys(_QUADRIC_KEYS)
-    if isinstance(value, dict):
-        for sub, item in value.items():
-            _flatten(item, f"{key}.{sub}", row)
-    elif isinstance(value, list) and all(isinstance(v, str) for v in value):
-        row[key] = " ".join(value)
-    elif isinstance(value, list):
-        for i, item in enumerate(value):
-            _flatten(item, f"{key}.{i}", row)
-    else:
-        row[key] = value

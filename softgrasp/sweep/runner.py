@@ -119,6 +119,21 @@ def run_sweep(config, out, executor: str = "serial", workers: int | None = None,
         print(f"{skipped} of {len(unique)} points already stored in {store.out}; "
               f"running {len(todo)}", file=sys.stderr)
 
+    done, failed, interrupted = _run_points(store, todo, executor, workers, scheduler,
+                                            progress)
+    counts = store.merge(tasks)
+    seconds = time.time() - started
+    run.update(state="interrupted" if interrupted else "finished",
+               finished=_timestamp(time.time()), seconds=round(seconds, 3), done=done,
+               failed=failed, rows=counts["results.csv"])
+    store.write_manifest(_manifest(config, runs + [run]))
+    return SweepSummary(store.out, len(unique), skipped, done, failed, interrupted,
+                        counts["results.csv"], counts["failures.csv"], seconds)
+
+
+def _run_points(store: SweepStore, todo: list, executor: str, workers, scheduler,
+                progress: bool) -> tuple[int, int, bool]:
+    """Run the points, storing each result as it arrives: (done, failed, interrupted)."""
     done = failed = 0
     interrupted = False
     bar = _progress_bar(len(todo), progress and bool(todo))
@@ -139,14 +154,7 @@ def run_sweep(config, out, executor: str = "serial", workers: int | None = None,
     finally:
         results.close()
         bar.close()
-    counts = store.merge(tasks)
-    seconds = time.time() - started
-    run.update(state="interrupted" if interrupted else "finished",
-               finished=_timestamp(time.time()), seconds=round(seconds, 3), done=done,
-               failed=failed, rows=counts["results.csv"])
-    store.write_manifest(_manifest(config, runs + [run]))
-    return SweepSummary(store.out, len(unique), skipped, done, failed, interrupted,
-                        counts["results.csv"], counts["failures.csv"], seconds)
+    return done, failed, interrupted
 
 
 def _progress_bar(total: int, enabled: bool):

@@ -1,4 +1,4 @@
-"""Loading and validating triangle meshes, with units.
+"""Triangle meshes as surfaces: loading, validation and cleaning with units, the face graph.
 
 Internally softgrasp works in metres (forces in N, torques in N·m); a mesh is converted
 here, once, and every public output converts lengths back to the input's units.
@@ -12,26 +12,23 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-UNITS_TO_METRES = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+from ..moments import triangle_moments
+from ..units import unit_scale
+from .base import ObjectProperties, SurfaceError, SurfaceGraph, normalising_frame
+from .colliders import MeshCollider
+
+__all__ = ["MESH_SUFFIXES", "MeshError", "MeshSurface", "dual_edges", "load_mesh",
+           "mesh_graph", "mesh_mass_properties"]
+
 MESH_SUFFIXES = (".obj", ".stl", ".ply", ".off", ".glb", ".gltf")
 
 
-class MeshError(ValueError):
-    """A mesh that cannot be used, with the source and the reason in the message."""
-
-
-def unit_scale(units: str) -> float:
-    """Metres per one unit of ``units`` ('m', 'cm' or 'mm')."""
-    try:
-        return UNITS_TO_METRES[units]
-    except (KeyError, TypeError):
-        raise ValueError(
-            f"units: unknown value {units!r}; expected one of {sorted(UNITS_TO_METRES)}"
-        ) from None
+MeshError = SurfaceError
+"""A mesh that cannot be used (the message names the source and the reason)."""
 
 
 @dataclass(frozen=True)
-class LoadedMesh:
+class MeshSurface:
     """A validated mesh in metres, and what was done to it on loading.
 
     Attributes
@@ -59,10 +56,53 @@ class LoadedMesh:
     dropped_duplicate: int = 0
     extra: dict = field(default_factory=dict)
 
+    element_name = "faces"
+
     @property
     def scale(self) -> float:
         """Metres per input unit."""
         return unit_scale(self.units)
+
+    @property
+    def element_count(self) -> int:
+        return len(self.mesh.faces)
+
+    @property
+    def points(self) -> np.ndarray:
+        return self.mesh.vertices
+
+    @property
+    def noise(self) -> float:
+        return 0.0
+
+    @property
+    def threshold_floor(self) -> float:
+        return 0.0
+
+    @property
+    def contact_mesh(self) -> trimesh.Trimesh:
+        return self.mesh
+
+    def graph(self) -> SurfaceGraph:
+        return mesh_graph(self.mesh)
+
+    def element_points(self, elements: np.ndarray) -> np.ndarray:
+        return self.mesh.vertices[np.unique(self.mesh.faces[elements])]
+
+    def element_corners(self) -> np.ndarray:
+        return self.mesh.vertices[self.mesh.faces]
+
+    def element_normals(self) -> np.ndarray:
+        return self.mesh.face_normals
+
+    def collider(self, labels: np.ndarray) -> MeshCollider:
+        return MeshCollider(self.mesh, labels)
+
+    def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:
+        return None
+
+    def mass_properties(self, density: float) -> ObjectProperties:
+        return mesh_mass_properties(self.mesh, density)
 
     def summary(self) -> dict:
         m = self.mesh
@@ -78,8 +118,80 @@ class LoadedMesh:
             "bodies": int(m.body_count),
         }
 
+    def describe(self) -> str:
+        return (f"{self.source}: {len(self.mesh.faces)} faces ({self.merged_vertices} "
+                f"vertices merged, {self.dropped_degenerate} degenerate and "
+                f"{self.dropped_duplicate} duplicate faces dropped)")
 
-def load_mesh(source, units: str | None = None) -> LoadedMesh:
+    def region_fields(self, elements: np.ndarray, segment) -> dict:
+        return {"face_count": int(len(elements))}
+
+    def write_colored(self, path: str, colors: np.ndarray) -> None:
+        rgba = (np.asarray(colors) * 255).astype(np.uint8)
+        out = trimesh.Trimesh(self.mesh.vertices / self.scale, self.mesh.faces,
+                              face_colors=rgba, process=False)
+        out.export(path)
+
+
+def mesh_mass_properties(mesh: trimesh.Trimesh, density: float) -> ObjectProperties:
+    """Centre of mass, mass and torque scale of a mesh in metres (see
+    :class:`ObjectProperties`): uniform density over a closed mesh's volume; for an open
+    mesh the area centroid and the convex hull's volume."""
+    volume = float(mesh.volume) if mesh.is_watertight else float("nan")
+    if mesh.is_watertight and volume > 0:
+        center, source = np.asarray(mesh.center_mass, dtype=float), "volume"
+    else:
+        areas = mesh.area_faces
+        center = (mesh.triangles_center * areas[:, None]).sum(axis=0) / areas.sum()
+        source = "surface"
+        volume = float(mesh.convex_hull.volume)
+    scale = float(np.max(np.linalg.norm(mesh.vertices - center, axis=1)))
+    return ObjectProperties(center, source, volume, density * volume, density, scale)
+
+
+def dual_edges(mesh: trimesh.Trimesh):
+    """Pairs of faces sharing an edge, with the shared edge's length.
+
+    Every pair of faces on an edge is connected, so non-manifold edges (three or more
+    faces) join their faces too instead of being dropped.
+
+    Returns
+    -------
+    face_a, face_b : (E,) int arrays
+    length : (E,) float array
+    """
+    edges = mesh.edges_sorted
+    edge_face = mesh.edges_face
+    order = np.lexsort((edges[:, 1], edges[:, 0]))
+    e = edges[order]
+    f = edge_face[order]
+    starts = np.flatnonzero(np.r_[True, np.any(e[1:] != e[:-1], axis=1)])
+    counts = np.diff(np.r_[starts, len(e)])
+    two = starts[counts == 2]
+    fa, fb = [f[two]], [f[two + 1]]
+    elen = [np.linalg.norm(mesh.vertices[e[two, 0]] - mesh.vertices[e[two, 1]], axis=1)]
+    for s, c in zip(starts[counts > 2], counts[counts > 2], strict=True):
+        ii, jj = np.triu_indices(c, 1)
+        fa.append(f[s + ii])
+        fb.append(f[s + jj])
+        elen.append(
+            np.full(len(ii), np.linalg.norm(mesh.vertices[e[s, 0]] - mesh.vertices[e[s, 1]]))
+        )
+    return np.concatenate(fa), np.concatenate(fb), np.concatenate(elen)
+
+
+def mesh_graph(mesh: trimesh.Trimesh) -> SurfaceGraph:
+    """The faces of a mesh (metres) as a :class:`SurfaceGraph`."""
+    origin, scale = normalising_frame(mesh.vertices)
+    tri = (mesh.vertices[mesh.faces] - origin) / scale
+    area, centroid, M, V = triangle_moments(tri)
+    fa, fb, elen = dual_edges(mesh)
+    perimeter = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2).sum(axis=1)
+    return SurfaceGraph(area, centroid, M, V, perimeter, fa.astype(np.int64),
+                        fb.astype(np.int64), elen / scale, origin, scale)
+
+
+def load_mesh(source, units: str | None = None) -> MeshSurface:
     """Load a mesh from a file, a built-in object name, or a ``trimesh.Trimesh``.
 
     Parameters
@@ -93,7 +205,7 @@ def load_mesh(source, units: str | None = None) -> LoadedMesh:
 
     Returns
     -------
-    LoadedMesh
+    MeshSurface
 
     Raises
     ------
@@ -108,7 +220,7 @@ def load_mesh(source, units: str | None = None) -> LoadedMesh:
     else:
         path = os.fspath(source)
         if not os.path.exists(path) and _is_builtin(path):
-            from .objects import builtin_object
+            from ..objects import builtin_object
 
             built = builtin_object(path)
             return load_mesh(built, units or built.metadata.get("units", "mm"))
@@ -116,6 +228,14 @@ def load_mesh(source, units: str | None = None) -> LoadedMesh:
         vertices, faces = _read_file(path)
         units = units or "m"
     scale = unit_scale(units)
+    vertices, faces = _validated_arrays(name, vertices, faces)
+    mesh = trimesh.Trimesh(vertices * scale, faces, process=False, validate=False)
+    merged, n_degenerate, n_duplicate = _clean(name, mesh)
+    mesh.metadata.update({"name": str(name), "units": units})
+    return MeshSurface(mesh, units, str(name), merged, n_degenerate, n_duplicate)
+
+
+def _validated_arrays(name, vertices, faces):
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces)
     if vertices.ndim != 2 or vertices.shape[1] != 3 or len(vertices) == 0:
@@ -138,8 +258,11 @@ def load_mesh(source, units: str | None = None) -> LoadedMesh:
             f"{name}: {int((bad & used).sum())} vertices have non-finite coordinates "
             f"(first: vertex {idx} = {vertices[idx].tolist()})"
         )
+    return vertices, faces
 
-    mesh = trimesh.Trimesh(vertices * scale, faces, process=False, validate=False)
+
+def _clean(name, mesh: trimesh.Trimesh) -> tuple[int, int, int]:
+    """Merge coincident vertices, drop degenerate and duplicate faces (in place)."""
     n_vertices = len(mesh.vertices)
     mesh.remove_unreferenced_vertices()
     # Merge by position only: real meshes split vertices at texture and normal seams.
@@ -151,7 +274,6 @@ def load_mesh(source, units: str | None = None) -> LoadedMesh:
     size = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0))) or 1.0
     degenerate = repeated | (mesh.area_faces <= (1e-12 * size) ** 2)
     keep = ~degenerate
-    n_degenerate = int(degenerate.sum())
     unique = np.zeros(len(f), dtype=bool)
     unique[trimesh.grouping.unique_rows(np.sort(f, axis=1))[0]] = True
     n_duplicate = int((keep & ~unique).sum())
@@ -160,12 +282,11 @@ def load_mesh(source, units: str | None = None) -> LoadedMesh:
         raise MeshError(f"{name}: no faces left after removing degenerate and duplicate faces")
     mesh.update_faces(keep)
     mesh.remove_unreferenced_vertices()
-    mesh.metadata.update({"name": str(name), "units": units})
-    return LoadedMesh(mesh, units, str(name), merged, n_degenerate, n_duplicate)
+    return merged, int(degenerate.sum()), n_duplicate
 
 
 def _is_builtin(name: str) -> bool:
-    from .objects import builtin_names
+    from ..objects import builtin_names
 
     return name in builtin_names()
 

@@ -8,8 +8,8 @@ arguments and seed give the same cloud, bit for bit. Hits more oblique than
 ``max_incidence`` (the angle between the ray and the surface normal) are dropped, as a
 real sensor loses them.
 
-Lengths are in the mesh's input units at this interface (as the CLI takes them) and in
-metres inside :class:`PartialView`.
+Every length is in metres (the camera, its target and distance, the noise); the CLI
+converts its options from the input's units.
 """
 
 from __future__ import annotations
@@ -19,8 +19,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validation import positive_finite_float
-from .mesh import LoadedMesh, load_mesh
+from .._validation import positive_finite_float
+from ..units import unit_scale
+from .cloud import CloudSettings, CloudSurface, load_cloud, write_cloud
+from .mesh import MeshSurface, load_mesh
 
 __all__ = ["PartialView", "camera_position", "render_view"]
 
@@ -64,22 +66,17 @@ class PartialView:
 
     @property
     def scale(self) -> float:
-        from .mesh import unit_scale
-
         return unit_scale(self.units)
 
-    def to_cloud(self, options=None, with_normals: bool = False):
-        """The view as a :class:`softgrasp.pointcloud.LoadedCloud` (normals estimated
-        unless ``with_normals``)."""
-        from .pointcloud import load_cloud
-
-        return load_cloud(self.points / self.scale, self.units, options,
+    def to_cloud(self, settings: CloudSettings | None = None,
+                 with_normals: bool = False) -> CloudSurface:
+        """The view as a :class:`~softgrasp.surface.cloud.CloudSurface` (normals
+        estimated unless ``with_normals``)."""
+        return load_cloud(self.points / self.scale, self.units, settings,
                           normals=self.normals if with_normals else None)
 
     def save(self, path, with_normals: bool = False) -> None:
         """Write the noisy points in the input's units (PLY, PCD, XYZ or PTS by suffix)."""
-        from .pointcloud import write_cloud
-
         write_cloud(path, self.points / self.scale, self.normals if with_normals else None)
 
 
@@ -112,18 +109,18 @@ def render_view(
 
     Parameters
     ----------
-    source : path, built-in name, trimesh.Trimesh or LoadedMesh
+    source : path, built-in name, trimesh.Trimesh or MeshSurface
     camera : (3,) array_like, optional
-        Camera position in the input's units. Default: ``distance`` from the target at
-        ``azimuth`` and ``elevation`` (degrees; see :func:`camera_position`).
+        Camera position, m. Default: ``distance`` from the target at ``azimuth`` and
+        ``elevation`` (degrees; see :func:`camera_position`).
     target : (3,) array_like, optional
-        Point looked at, input units (default: the centre of the mesh's bounding box).
+        Point looked at, m (default: the centre of the mesh's bounding box).
     units : {'m', 'cm', 'mm'}, optional
-        Units of the mesh (as :func:`softgrasp.mesh.load_mesh`).
+        Units of the mesh file (as :func:`softgrasp.surface.load_mesh`).
     distance : float, optional
-        Input units; default 3 times the bounding box's half-diagonal.
+        m; default 3 times the bounding box's half-diagonal.
     noise : float
-        Standard deviation of the depth noise along each ray, input units.
+        Standard deviation of the depth noise along each ray, m.
     seed : int
         Seed of the noise.
     resolution : (int, int)
@@ -142,28 +139,46 @@ def render_view(
     ValueError
         Bad camera, noise, resolution or angles, or a view that sees nothing.
     """
-    import open3d as o3d
-
-    loaded = source if isinstance(source, LoadedMesh) else load_mesh(source, units)
+    loaded = source if isinstance(source, MeshSurface) else load_mesh(source, units)
     s = loaded.scale
     mesh = loaded.mesh
     lo, hi = mesh.bounds
-    target_m = (0.5 * (lo + hi) if target is None
-                else _vector("target", target) * s)
+    target_m = 0.5 * (lo + hi) if target is None else _vector("target", target)
     if camera is None:
         d = (3.0 * 0.5 * float(np.linalg.norm(hi - lo)) if distance is None
-             else positive_finite_float("distance", distance) * s)
+             else positive_finite_float("distance", distance))
         camera_m = camera_position(target_m, d, azimuth, elevation)
     else:
-        camera_m = _vector("camera", camera) * s
+        camera_m = _vector("camera", camera)
     if noise is None or not (math.isfinite(noise) and noise >= 0):
         raise ValueError(f"noise: must be a non-negative number, got {noise!r}")
+    directions = _pixel_rays(camera_m, target_m, resolution, fov_deg)
+    t, faces = _first_hits(mesh, camera_m, directions)
+    ok = np.isfinite(t)
+    normals = np.zeros_like(directions)
+    normals[ok] = mesh.face_normals[faces[ok]]
+    cos_incidence = -np.einsum("ij,ij->i", directions, normals)
+    ok &= cos_incidence >= math.cos(math.radians(max_incidence_deg))
+    if not ok.any():
+        raise ValueError(f"camera: the view from {(camera_m / s).tolist()} {loaded.units} "
+                         f"toward {(target_m / s).tolist()} sees no surface of "
+                         f"{loaded.source}")
+    directions, t, faces, normals = directions[ok], t[ok], faces[ok], normals[ok]
+    true_points = camera_m + t[:, None] * directions
+    depth_noise = np.random.default_rng(seed).normal(scale=noise, size=len(t))
+    points = true_points + depth_noise[:, None] * directions
+    return PartialView(points, true_points, normals, faces, camera_m, target_m,
+                       loaded.units, float(noise), int(seed), loaded.source)
+
+
+def _pixel_rays(camera: np.ndarray, target: np.ndarray, resolution, fov_deg: float):
+    """(w·h, 3) unit directions of a pinhole camera's pixel rays, row by row."""
     width, height = (int(v) for v in resolution)
     if width < 2 or height < 2:
         raise ValueError(f"resolution: must be at least 2 x 2 pixels, got {resolution!r}")
     if not 0 < fov_deg < 180:
         raise ValueError(f"fov_deg: must lie in (0, 180), got {fov_deg!r}")
-    forward = target_m - camera_m
+    forward = target - camera
     if not np.linalg.norm(forward) > 0:
         raise ValueError("camera: coincides with the target")
     forward /= np.linalg.norm(forward)
@@ -176,30 +191,21 @@ def render_view(
     v = (np.arange(height) + 0.5 - 0.5 * height) / focal
     uu, vv = np.meshgrid(u, v)
     directions = (forward + uu[..., None] * right + vv[..., None] * down).reshape(-1, 3)
-    directions /= np.linalg.norm(directions, axis=1)[:, None]
+    return directions / np.linalg.norm(directions, axis=1)[:, None]
+
+
+def _first_hits(mesh, camera: np.ndarray, directions: np.ndarray):
+    """Distance along each ray to the first face it hits (inf: none), and that face."""
+    import open3d as o3d
+
     # Ray origins are relative to the camera so that float32 keeps its digits near 0.
     scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor((mesh.vertices - camera_m).astype(np.float32)),
+    scene.add_triangles(o3d.core.Tensor((mesh.vertices - camera).astype(np.float32)),
                         o3d.core.Tensor(mesh.faces.astype(np.uint32)))
     rays = np.hstack([np.zeros_like(directions), directions]).astype(np.float32)
     hit = scene.cast_rays(o3d.core.Tensor(rays))
-    t = hit["t_hit"].numpy().astype(np.float64)
-    faces = hit["primitive_ids"].numpy().astype(np.int64)
-    ok = np.isfinite(t)
-    normals = np.zeros_like(directions)
-    normals[ok] = mesh.face_normals[faces[ok]]
-    cos_incidence = -np.einsum("ij,ij->i", directions, normals)
-    ok &= cos_incidence >= math.cos(math.radians(max_incidence_deg))
-    if not ok.any():
-        raise ValueError(f"camera: the view from {(camera_m / s).tolist()} {loaded.units} "
-                         f"toward {(target_m / s).tolist()} sees no surface of "
-                         f"{loaded.source}")
-    directions, t, faces, normals = directions[ok], t[ok], faces[ok], normals[ok]
-    true_points = camera_m + t[:, None] * directions
-    depth_noise = np.random.default_rng(seed).normal(scale=noise * s, size=len(t))
-    points = true_points + depth_noise[:, None] * directions
-    return PartialView(points, true_points, normals, faces, camera_m, target_m,
-                       loaded.units, float(noise * s), int(seed), loaded.source)
+    return (hit["t_hit"].numpy().astype(np.float64),
+            hit["primitive_ids"].numpy().astype(np.int64))
 
 
 def _vector(name, value) -> np.ndarray:

@@ -1,0 +1,159 @@
+"""Pads on the surface: where each pad starts, the patch it presses, the quadric's closed form.
+
+Each pad starts on the quadric at ``position ± half_width · closing``, slides along its
+normal until it touches the surface and then presses ``press_depth`` further. Per pad:
+
+* the Winkler patch on the surface's triangles (:func:`softgrasp.contact.contact_patch`)
+  or, for a point cloud planned on without a mesh, on the region's fitted quadric: area,
+  centre of pressure (the contact point), eccentricity ``en`` (Eqs. 13-14, integrated);
+* the same on the fitted quadric in closed form: the osculating paraboloid at the tip of
+  the closing axis gives an ellipse of semi-axes ``sqrt(2 d / k)`` with ``en`` from Eq. 16
+  (ellipsoids) or a strip with ``en`` from the corrected Eq. 19 (cylinders); when that
+  patch would not fit on the pad, the closed form does not hold and the numerical patch
+  on the exact quadric is used instead (``model = "numerical"``);
+* ``en_ciocarlie = 8/15 sqrt(area / pi)``: ref. [16]'s area-only value for the same area.
+
+The contact normal is the pad normal (a flat Winkler pad pushes only along it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import trimesh
+
+from ..contact import (
+    ContactPatch,
+    Pad,
+    contact_patch,
+    eccentricity_ellipse,
+    eccentricity_strip,
+    quadric_contact_patch,
+)
+from ..gripper import Gripper
+from ..postures import Posture
+from ..shapes import ELLIPTIC_CYLINDER
+from ..surface import Surface
+from .results import ContactResult, QuadricContact
+
+__all__ = ["ciocarlie_en", "faces_under_pad", "initial_pads", "patch_load_points",
+           "planned_contacts", "quadric_contact", "surface_contact"]
+
+
+def ciocarlie_en(area: float) -> float:
+    """Ref. [16]'s area-only eccentricity ``8/15 sqrt(area / pi)``, m."""
+    return 8.0 / 15.0 * math.sqrt(area / math.pi)
+
+
+def initial_pads(posture: Posture, gripper: Gripper) -> tuple[Pad, Pad]:
+    """The two pads placed on the quadric: finger 1 at ``+half_width`` along ``closing``."""
+    c, w = posture.closing, posture.across
+    offset = posture.half_width * c
+    return (Pad(posture.position + offset, -c, w, gripper.pad_width, gripper.pad_height),
+            Pad(posture.position - offset, c, w, gripper.pad_width, gripper.pad_height))
+
+
+def planned_contacts(posture: Posture, gripper: Gripper) -> tuple:
+    """The two contacts of a candidate whose patches were never computed: where the pads
+    would touch the quadric, nothing measured."""
+    return tuple(ContactResult(np.asarray(pad.center, dtype=float),
+                               np.asarray(pad.normal, dtype=float))
+                 for pad in initial_pads(posture, gripper))
+
+
+def quadric_contact(segment, posture: Posture, pad: Pad, gripper: Gripper,
+                    resolution: int) -> QuadricContact:
+    """The patch on the fitted quadric: closed form where it is exact, else numerical."""
+    d = gripper.press_depth
+    k_width, k_height = posture.curvatures
+    half_w, half_h = 0.5 * gripper.pad_width, 0.5 * gripper.pad_height
+    if posture.surface == ELLIPTIC_CYLINDER:
+        if k_height > 0:
+            across = math.sqrt(2 * d / k_height)
+            region_end = 0.5 * float(segment.extent[2]) - abs(posture.height)
+            along = min(half_w, region_end) if region_end > 0 else half_w
+            if across <= half_h:
+                area = 4 * across * along
+                return QuadricContact("strip", area, None, np.array([across, along]),
+                                      float(eccentricity_strip(across, along)),
+                                      ciocarlie_en(area))
+    elif k_width > 0 and k_height > 0:
+        a_w, a_h = math.sqrt(2 * d / k_width), math.sqrt(2 * d / k_height)
+        if a_w <= half_w and a_h <= half_h:
+            area = math.pi * a_w * a_h
+            return QuadricContact("ellipse", area, np.sort([a_w, a_h]), None,
+                                  float(eccentricity_ellipse(a_w, a_h, "exact")),
+                                  ciocarlie_en(area))
+    patch = quadric_contact_patch(segment.coefficients, pad, d, resolution)
+    semi = None if patch.clipped else np.asarray(patch.semi_axes, dtype=float)
+    return QuadricContact("numerical", float(patch.area), semi, None,
+                          float(patch.eccentricity), ciocarlie_en(float(patch.area)))
+
+
+def faces_under_pad(mesh: trimesh.Trimesh, pad: Pad) -> np.ndarray:
+    """Faces whose projection along the pad normal may overlap the pad (a superset).
+
+    Every ray the patch model casts is parallel to the pad normal and starts inside the
+    pad's rectangle, so only these faces can be hit; cropping to them changes no gap.
+    """
+    local = (np.asarray(mesh.vertices) - pad.center) @ np.stack([pad.width_axis,
+                                                                 pad.height_axis]).T
+    corners = local[mesh.faces]
+    low, high = corners.min(axis=1), corners.max(axis=1)
+    half = np.array([pad.width, pad.height]) * (0.5 + 1e-9)
+    return np.flatnonzero(np.all((high >= -half) & (low <= half), axis=1))
+
+
+def _mesh_patch(mesh: trimesh.Trimesh, pad: Pad, gripper: Gripper,
+                resolution: int) -> ContactPatch:
+    under = faces_under_pad(mesh, pad)
+    if len(under):
+        cropped = trimesh.Trimesh(mesh.vertices, mesh.faces[under], process=False,
+                                  validate=False)
+    else:  # one face far away, so the patch model sees a mesh and reports no contact
+        cropped = trimesh.Trimesh(mesh.vertices + 1e9, mesh.faces[:1], process=False,
+                                  validate=False)
+    return contact_patch(cropped, pad, gripper.press_depth, resolution,
+                         slide_to_contact=True)
+
+
+def patch_load_points(patch: ContactPatch) -> tuple[np.ndarray, np.ndarray]:
+    """The surface points under a patch's grid nodes in contact, and their
+    interpenetration (the load each carries), m."""
+    xi, eta = np.meshgrid(patch.grid_x, patch.grid_y)
+    delta = patch.interpenetration
+    mask = delta > 0
+    along = patch.slide_offset + patch.depth - delta[mask]
+    return patch.pad.to_world(xi[mask], eta[mask], along), delta[mask]
+
+
+def surface_contact(surface: Surface, segment, posture: Posture, pad: Pad, gripper: Gripper,
+                    resolution: int) -> ContactResult:
+    """One pad's Winkler patch on the surface (its triangles, or the region's quadric
+    when it has none), with the quadric's patch beside it."""
+    mesh = surface.contact_mesh
+    if mesh is not None:
+        patch = _mesh_patch(mesh, pad, gripper, resolution)
+    else:
+        patch = quadric_contact_patch(segment.coefficients, pad, gripper.press_depth,
+                                      resolution, slide_to_contact=True)
+    seen = None
+    if patch.in_contact:
+        seen = surface.seen_fraction(*patch_load_points(patch))
+    area = float(patch.area)
+    elliptic = patch.in_contact and not patch.clipped and posture.surface != ELLIPTIC_CYLINDER
+    return ContactResult(
+        point=np.asarray(patch.center_of_pressure, dtype=float),
+        normal=np.asarray(pad.normal, dtype=float),
+        in_contact=bool(patch.in_contact),
+        area=area,
+        semi_axes=np.asarray(patch.semi_axes, dtype=float) if elliptic else None,
+        en=float(patch.eccentricity),
+        en_ciocarlie=ciocarlie_en(area),
+        clipped=bool(patch.clipped),
+        slide_offset=float(patch.slide_offset),
+        seen_fraction=seen,
+        quadric=quadric_contact(segment, posture, pad, gripper, resolution),
+        patch=patch,
+    )

@@ -1,0 +1,140 @@
+"""The grasp planner: candidates on quadric regions, filtered, evaluated and ranked.
+
+Pipeline (paper Sec. III): decompose the surface into quadric regions; take the ellipsoids
+and elliptic cylinders; generate 24 postures on each (:mod:`softgrasp.postures`); give
+every posture a status and evaluate those that pass (:mod:`softgrasp.planner.stages`);
+rank them by ``epsilon``. Everything inside is in SI units (m, N, N·m);
+:mod:`softgrasp.plan_json` writes lengths in the input's units.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..gripper import DEFAULT_GRIPPER, Gripper
+from ..postures import generate_postures
+from ..segmentation import Segmentation, decompose
+from ..shapes import GRASPABLE_TYPES
+from ..surface import load_surface
+from .results import STATUSES, PlanResult
+from .settings import PlanSettings
+from .stages import Evaluation, evaluate, rank
+
+__all__ = ["plan", "select_targets"]
+
+
+def select_targets(segments, targets=None) -> list:
+    """The regions to plan on: every ellipsoid and elliptic cylinder, or the ids given."""
+    if targets is None:
+        return [s for s in segments if s.type in GRASPABLE_TYPES]
+    ids = []
+    for t in targets:
+        if isinstance(t, bool) or not isinstance(t, int | np.integer) or not (
+                0 <= t < len(segments)):
+            raise ValueError(f"targets: {t!r} is not a region id (0..{len(segments) - 1})")
+        ids.append(int(t))
+    return [segments[i] for i in dict.fromkeys(ids)]
+
+
+def _gripper(gripper: Gripper | None, mu: float | None, depth: float | None) -> Gripper:
+    gripper = gripper or DEFAULT_GRIPPER
+    if not isinstance(gripper, Gripper):
+        raise ValueError(f"gripper: must be a softgrasp.gripper.Gripper, got {gripper!r}")
+    changes = {}
+    if mu is not None:
+        changes["mu"] = mu
+    if depth is not None:
+        changes["press_depth"] = depth
+    return gripper.replace(**changes) if changes else gripper
+
+
+def _summary(candidates, n_targets: int) -> str:
+    counts = {s: sum(c.status == s for c in candidates) for s in STATUSES}
+    message = (f"{len(candidates)} candidates on {n_targets} regions: "
+               + ", ".join(f"{n} {s}" for s, n in counts.items() if n))
+    if not any(c.status == "ok" for c in candidates):
+        message += "; no candidate passed"
+    unseen = sum("unseen_contact" in c.flags for c in candidates if c.status == "ok")
+    if unseen:
+        message += f"; {unseen} ok candidates touch mostly unseen surface (flagged)"
+    return message
+
+
+def plan(
+    source,
+    units: str | None = None,
+    gripper: Gripper | None = None,
+    mu: float | None = None,
+    depth: float | None = None,
+    threshold: float | None = None,
+    targets=None,
+    settings: PlanSettings | None = None,
+    progress: bool = False,
+) -> PlanResult:
+    """Plan grasps of a parallel soft-pad gripper on a surface (paper Sec. III-VII).
+
+    Parameters
+    ----------
+    source : Segmentation, Surface, path, built-in object name, trimesh.Trimesh or points
+        A Segmentation is used as it is (no new decomposition); anything else goes
+        through :func:`softgrasp.surface.load_surface`.
+    units : {'m', 'cm', 'mm'}, optional
+        Units of the input (default: m for files and meshes, mm for built-in objects).
+    gripper : Gripper, optional
+        Default :data:`softgrasp.gripper.DEFAULT_GRIPPER`.
+    mu : float, optional
+        Friction coefficient; overrides ``gripper.mu``.
+    depth : float, optional
+        Press depth, m; overrides ``gripper.press_depth``.
+    threshold : float, optional
+        Decomposition threshold (mean squared distance, m²); see
+        :func:`softgrasp.segmentation.decompose`.
+    targets : sequence of int, optional
+        Region ids to plan on; default every ellipsoid and elliptic cylinder. Ids of other
+        types are ignored (they have no postures).
+    settings : PlanSettings, optional
+    progress : bool
+        Show progress bars (decomposition and evaluation).
+
+    Returns
+    -------
+    PlanResult
+        Candidates (all statuses) and the ranked ``ok`` ones. A surface without graspable
+        regions gives no candidates and a message saying so; that is not an error.
+    """
+    start = time.perf_counter()
+    if isinstance(source, Segmentation):
+        segmentation = source
+    else:
+        segmentation = decompose(load_surface(source, units), threshold=threshold,
+                                 progress=progress)
+    timings = {"decompose": time.perf_counter() - start}
+    gripper = _gripper(gripper, mu, depth)
+    settings = settings or PlanSettings()
+    surface = segmentation.surface
+    segments = segmentation.segments
+    chosen = select_targets(segments, targets)
+    postures = generate_postures(chosen)
+    target_ids = tuple(s.id for s in chosen if s.type in GRASPABLE_TYPES)
+
+    t0 = time.perf_counter()
+    props = surface.mass_properties(settings.density)
+    timings["mass_properties"] = time.perf_counter() - t0
+    if not postures:
+        kinds = sorted({s.type for s in segments})
+        message = (f"no graspable region: the decomposition found {len(segments)} regions "
+                   f"({', '.join(kinds)}) but no ellipsoid or elliptic cylinder"
+                   + (" among the targets" if targets is not None else "")
+                   + "; nothing to plan")
+        timings["total"] = time.perf_counter() - start
+        return PlanResult(segmentation, gripper, settings, props, [], [], target_ids, message,
+                          timings)
+
+    ev = Evaluation(surface, segments, segmentation.labels, gripper, settings, props)
+    candidates, ranked = rank(evaluate(ev, postures, progress))
+    timings.update(ev.timings)
+    timings["total"] = time.perf_counter() - start
+    return PlanResult(segmentation, gripper, settings, props, candidates, ranked, target_ids,
+                      _summary(candidates, len(target_ids)), timings)

@@ -1,0 +1,61 @@
+"""The quality of a two-pad grasp: conic programs on the soft contacts (paper Sec. VII).
+
+With the centre of mass and ``torque_scale`` = the largest distance from it to a surface
+point (GraspIt!'s convention), the values are
+
+* ``epsilon``: Ferrari-Canny (L1) on the exact soft cones with the measured ``en``,
+  certified bounds (:func:`softgrasp.quality.wrench_ball`);
+* ``epsilon_ciocarlie``: the same with ``en_ciocarlie``;
+* ``epsilon_point``: hard point contacts (zero for two fingers: torsion about the closing
+  axis is free);
+* ``epsilon_fc``: the polyhedral Ferrari-Canny value with soft cones linearized by 20
+  boundary points (GraspIt!'s count) as in the paper's Fig. 10;
+* ``min_grip_force``: the least pad force (N) that holds the object's weight
+  (``density · volume · g`` along ``gravity``) with soft contacts and the measured ``en``.
+  The pad normals are exactly opposite, so equilibrium along them forces equal normal
+  forces and minimising the larger one is the grip-force problem.
+
+Epsilon is a wrench radius per unit total normal force (forces in N, torques divided by
+``torque_scale``), hence dimensionless.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..quality import Contact, EpsilonResult, ferrari_canny, min_effort, wrench_ball
+from ..surface import ObjectProperties
+from .results import GraspQuality
+from .settings import FC_EDGES, STANDARD_GRAVITY, PlanSettings
+
+__all__ = ["grasp_quality", "ranking_key"]
+
+
+def grasp_quality(contacts, props: ObjectProperties, mu: float,
+                  settings: PlanSettings) -> GraspQuality:
+    """The quality values of a two-pad grasp (see the module docstring)."""
+    com, scale = props.center_of_mass, props.torque_scale
+
+    def ball(ens, model) -> EpsilonResult:
+        chosen = [Contact(c.point, c.normal, mu, en, model)
+                  for c, en in zip(contacts, ens, strict=True)]
+        return wrench_ball(chosen, com, scale, norm="L1", tol=settings.epsilon_tol,
+                           max_iterations=settings.epsilon_iterations)
+
+    soft = [Contact(c.point, c.normal, mu, c.en, "soft") for c in contacts]
+    weight = props.mass * STANDARD_GRAVITY * np.asarray(settings.gravity, dtype=float)
+    return GraspQuality(
+        epsilon=ball([c.en for c in contacts], "soft"),
+        epsilon_ciocarlie=ball([c.en_ciocarlie for c in contacts], "soft"),
+        epsilon_point=ball([0.0, 0.0], "hard"),
+        epsilon_fc=ferrari_canny(soft, com, scale, norm="L1", edges=FC_EDGES),
+        min_grip_force=min_effort(soft, np.r_[weight, 0.0, 0.0, 0.0], com,
+                                  objective="max_normal"),
+    )
+
+
+def ranking_key(candidate) -> tuple:
+    """Sort key of ``ok`` candidates: largest epsilon first, then largest polyhedral
+    epsilon, then generation order."""
+    q = candidate.quality
+    return (-float(q.epsilon.value), -float(q.epsilon_fc.value), candidate.index)

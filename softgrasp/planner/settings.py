@@ -1,0 +1,64 @@
+"""Numerical settings of the planner, declared once with their units and bounds (SI)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..parameters import check_parameters, parameter
+
+__all__ = ["FC_EDGES", "STANDARD_GRAVITY", "WATER_DENSITY", "PlanSettings"]
+
+STANDARD_GRAVITY = 9.80665  # m/s²
+WATER_DENSITY = 1000.0  # kg/m³
+FC_EDGES = 20  # GraspIt! linearizes the soft cone with 20 edges
+
+
+@dataclass(frozen=True)
+class PlanSettings:
+    """Numerical settings of :func:`softgrasp.planner.plan` (SI units).
+
+    Attributes
+    ----------
+    density : float
+        Uniform density of the object, kg/m³ (default water).
+    gravity : (3,) ndarray
+        Unit direction of gravity in the object's frame (default ``-z``).
+    resolution : int
+        Grid intervals per side of each contact patch's integration window.
+    epsilon_tol : float
+        Relative gap asked of the certified epsilon bounds.
+    epsilon_iterations : int
+        Budget of hull refinements per epsilon (``wrench_ball``'s ``max_iterations``);
+        when it runs out the bounds are still valid, only wider (status
+        ``"max_iterations"``).
+    seam_tolerance : float or None
+        How far another region may reach into a pad without counting as a collision, m
+        (default: half the press depth).
+    """
+
+    density: float = parameter(WATER_DENSITY, unit="kg/m^3", minimum=0.0, strict=True,
+                               sweep="planner", doc="object density")
+    gravity: np.ndarray = parameter(
+        kind="vector", unit="direction", sweep="planner",
+        default_factory=lambda: np.array([0.0, 0.0, -1.0]),
+        doc="unit direction of gravity, object frame")
+    resolution: int = parameter(
+        48, kind="int", minimum=4, sweep="contact",
+        doc="grid intervals per side of each contact patch (PlanSettings.resolution)")
+    epsilon_tol: float = parameter(1e-2, minimum=0.0, strict=True, sweep="planner",
+                                   doc="relative gap of the epsilon bounds")
+    epsilon_iterations: int = parameter(10, kind="int", minimum=1, sweep="planner",
+                                        doc="hull refinements per epsilon")
+    seam_tolerance: float | None = parameter(
+        None, unit="length", minimum=0.0, optional=True, sweep="planner",
+        doc="reach of another region into a pad before it collides (default: half the "
+        "press depth)")
+
+    def __post_init__(self):
+        check_parameters(self)
+
+    def seam(self, press_depth: float) -> float:
+        """The seam tolerance in force, m."""
+        return 0.5 * press_depth if self.seam_tolerance is None else self.seam_tolerance

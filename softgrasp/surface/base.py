@@ -1,0 +1,207 @@
+"""What every stage needs of a surface, whatever it was made from: the :class:`Surface` protocol.
+
+A surface is the object as the pipeline sees it, in metres: its elements (a mesh's faces
+or a point cloud's area-weighted points) with their exact moments and adjacency for the
+clustering (:class:`SurfaceGraph`), the points that span it, a collider for the gripper's
+bodies, the triangles a pad presses into (if any), its mass properties and what the JSON
+says of it. :class:`~softgrasp.surface.mesh.MeshSurface` and
+:class:`~softgrasp.surface.cloud.CloudSurface` implement it; nothing downstream asks which
+of the two it has.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from ..units import quantity
+
+__all__ = ["Collider", "ObjectProperties", "Surface", "SurfaceError", "SurfaceGraph",
+           "normalising_frame"]
+
+
+class SurfaceError(ValueError):
+    """An input that cannot be used as a surface, with the source and the reason."""
+
+
+@dataclass(frozen=True)
+class SurfaceGraph:
+    """What the clustering needs of a surface: elements with exact moments, and adjacency.
+
+    Everything is in a normalised frame ``x_norm = (x − origin) / scale`` (metres for
+    origin and scale).
+
+    Attributes
+    ----------
+    area : (n,) array
+        Element areas (normalised units²).
+    centroid : (n, 3) array
+    M, V : (n, 10, 10) arrays
+        Each element's moments about its own centroid (see :mod:`softgrasp.moments`).
+    perimeter : (n,) array
+        Element boundary lengths, for the compactness tie-break.
+    edge_a, edge_b : (E,) int arrays
+        Adjacent element pairs.
+    edge_length : (E,) array
+        Length of the boundary each pair shares (normalised units).
+    origin : (3,) array
+    scale : float
+    """
+
+    area: np.ndarray
+    centroid: np.ndarray
+    M: np.ndarray
+    V: np.ndarray
+    perimeter: np.ndarray
+    edge_a: np.ndarray
+    edge_b: np.ndarray
+    edge_length: np.ndarray
+    origin: np.ndarray
+    scale: float
+
+    def __len__(self) -> int:
+        return len(self.area)
+
+
+def normalising_frame(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Bounding-box centre and half-diagonal (the frame every kernel works in)."""
+    origin = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    scale = 0.5 * float(np.linalg.norm(np.ptp(points, axis=0)))
+    if not scale > 0:
+        raise ValueError(f"mesh: all vertices coincide (size {scale!r})")
+    return origin, scale
+
+
+@dataclass(frozen=True)
+class ObjectProperties:
+    """Mass properties used by the quality metrics (SI units).
+
+    Attributes
+    ----------
+    center_of_mass : (3,) ndarray
+        m.
+    center_source : str
+        ``"volume"`` (uniform density over a closed mesh), ``"surface"`` (area centroid
+        of an open mesh) or ``"convex_hull"`` (a point cloud planned on without a mesh:
+        uniform density over the points' convex hull).
+    volume : float
+        m³ (of the convex hull when the mesh is open).
+    mass : float
+        kg.
+    density : float
+        kg/m³.
+    torque_scale : float
+        Largest distance from the centre of mass to a mesh vertex, m.
+    """
+
+    center_of_mass: np.ndarray = quantity("length")
+    center_source: str = quantity("1")
+    volume: float = quantity("volume")
+    mass: float = quantity("kg")
+    density: float = quantity("kg/m^3")
+    torque_scale: float = quantity("length")
+
+
+@runtime_checkable
+class Collider(Protocol):
+    """A surface's elements prepared for box queries, each with its region label."""
+
+    element_name: str
+    labels: np.ndarray
+
+    @property
+    def n_elements(self) -> int: ...
+
+    def elements_in_box(self, extents, transform, limit: int = ...) -> np.ndarray: ...
+
+    def corners(self, indices: np.ndarray) -> np.ndarray: ...
+
+
+@runtime_checkable
+class Surface(Protocol):
+    """The object as the pipeline sees it (metres); see the module docstring.
+
+    Attributes
+    ----------
+    units : str
+        The input's units; outputs report lengths in these.
+    source : str
+        File path, built-in name or ``"<points>"``.
+    element_name : str
+        How messages and tables name the elements (``"faces"``, ``"points"``).
+    """
+
+    units: str
+    source: str
+    element_name: str
+
+    @property
+    def scale(self) -> float:
+        """Metres per input unit."""
+        ...
+
+    @property
+    def element_count(self) -> int: ...
+
+    @property
+    def points(self) -> np.ndarray:
+        """(n, 3) points that span the surface (a mesh's vertices), m."""
+        ...
+
+    @property
+    def noise(self) -> float:
+        """Measurement noise about the surface (an RMS distance), m; 0 for meshes."""
+        ...
+
+    @property
+    def threshold_floor(self) -> float:
+        """Smallest sensible decomposition threshold, m² (0 when noise-free)."""
+        ...
+
+    @property
+    def contact_mesh(self) -> Any:
+        """The triangles (trimesh.Trimesh, m) a pad presses into, or None when the pads
+        press into the fitted quadrics (a cloud without a reconstructed mesh)."""
+        ...
+
+    def graph(self) -> SurfaceGraph: ...
+
+    def element_points(self, elements: np.ndarray) -> np.ndarray:
+        """(m, 3) points of a set of elements (a region's vertices or points), m."""
+        ...
+
+    def element_corners(self) -> np.ndarray:
+        """(n, k, 3) corners of every element: triangles (k = 3) or points (k = 1), m."""
+        ...
+
+    def element_normals(self) -> np.ndarray:
+        """(n, 3) outward unit normals of every element."""
+        ...
+
+    def collider(self, labels: np.ndarray) -> Collider:
+        """The elements the gripper must miss, labelled by region (``labels`` per element)."""
+        ...
+
+    def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:
+        """Share of ``weights`` at ``points`` near observed surface; None if all is seen."""
+        ...
+
+    def mass_properties(self, density: float) -> ObjectProperties: ...
+
+    def summary(self) -> dict:
+        """Plain data about the surface for the JSON's ``mesh`` entry (input units)."""
+        ...
+
+    def describe(self) -> str:
+        """One console line: what was read and what loading did to it."""
+        ...
+
+    def region_fields(self, elements: np.ndarray, segment) -> dict:
+        """A region's element count (and coverage) under the JSON names of its kind."""
+        ...
+
+    def write_colored(self, path: str, colors: np.ndarray) -> None:
+        """Write the surface in input units with RGB(A) colours (0..1) per element."""
+        ...
