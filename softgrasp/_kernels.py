@@ -80,10 +80,8 @@ def _t_values(d):
 
 
 @njit(cache=True)
-def _add_shifted(out, M, d):
-    """out += T(d) M T(d)ᵀ, exploiting the sparsity of T."""
-    v = _t_values(d)
-    cols = _T_COLS
+def _shift_rows(M, v, cols):
+    """T(d) M for the sparse T of :func:`_t_values` (its values ``v``, columns ``cols``)."""
     tm = M.copy()
     for i in range(10):
         for r in range(3):
@@ -93,16 +91,16 @@ def _add_shifted(out, M, d):
             c = v[i, r]
             for j in range(10):
                 tm[i, j] += c * M[k, j]
-    res = tm.copy()
-    for j in range(10):
-        for r in range(3):
-            k = cols[j, r]
-            if k < 0:
-                break
-            c = v[j, r]
-            for i in range(10):
-                res[i, j] += c * tm[i, k]
-    out += res
+    return tm
+
+
+@njit(cache=True)
+def _add_shifted(out, M, d):
+    """out += T(d) M T(d)ᵀ, exploiting the sparsity of T."""
+    v = _t_values(d)
+    tm = _shift_rows(M, v, _T_COLS)
+    # (T (T M)ᵀ)ᵀ = T M Tᵀ: the same additions, in the same order, as a column pass.
+    out += _shift_rows(np.ascontiguousarray(tm.T), v, _T_COLS).T
 
 
 @njit(cache=True)

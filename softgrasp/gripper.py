@@ -56,6 +56,11 @@ class GripperError(ValueError):
 _OPTIONAL = ("press_depth", "mu", "min_contact_radius")
 
 
+def _length(default: float, doc: str):
+    """A positive length of the gripper, m (sweepable as ``gripper.<name>``)."""
+    return parameter(default, unit="length", minimum=0.0, strict=True, sweep="gripper", doc=doc)
+
+
 @dataclass(frozen=True)
 class Gripper:
     """A parallel gripper with flat rectangular soft pads. Lengths in metres.
@@ -89,31 +94,19 @@ class Gripper:
         ``1 / min_contact_radius`` is ``"too_sharp"`` (paper Sec. III and V).
     """
 
-    max_opening: float = parameter(0.085, unit="length", minimum=0.0, strict=True,
-                                   sweep="gripper", doc="largest distance between the pad faces")
-    pad_width: float = parameter(0.022, unit="length", minimum=0.0, strict=True,
-                                 sweep="gripper", doc="pad side across the finger")
-    pad_height: float = parameter(0.038, unit="length", minimum=0.0, strict=True,
-                                  sweep="gripper", doc="pad side along the finger")
-    pad_thickness: float = parameter(0.006, unit="length", minimum=0.0, strict=True,
-                                     sweep="gripper", doc="soft layer; exceeds press_depth")
-    finger_thickness: float = parameter(0.008, unit="length", minimum=0.0, strict=True,
-                                        sweep="gripper", doc="rigid finger behind each pad")
-    finger_length: float = parameter(0.060, unit="length", minimum=0.0, strict=True,
-                                     sweep="gripper", doc="fingertip to palm")
-    palm_width: float = parameter(0.120, unit="length", minimum=0.0, strict=True,
-                                  sweep="gripper", doc="palm along the closing direction")
-    palm_depth: float = parameter(0.040, unit="length", minimum=0.0, strict=True,
-                                  sweep="gripper", doc="palm across the fingers")
-    palm_height: float = parameter(0.040, unit="length", minimum=0.0, strict=True,
-                                   sweep="gripper", doc="palm along the approach direction")
-    press_depth: float = parameter(0.002, unit="length", minimum=0.0, strict=True,
-                                   sweep="gripper", doc="press past touching")
+    max_opening: float = _length(0.085, "largest distance between the pad faces")
+    pad_width: float = _length(0.022, "pad side across the finger")
+    pad_height: float = _length(0.038, "pad side along the finger")
+    pad_thickness: float = _length(0.006, "soft layer; exceeds press_depth")
+    finger_thickness: float = _length(0.008, "rigid finger behind each pad")
+    finger_length: float = _length(0.060, "fingertip to palm")
+    palm_width: float = _length(0.120, "palm along the closing direction")
+    palm_depth: float = _length(0.040, "palm across the fingers")
+    palm_height: float = _length(0.040, "palm along the approach direction")
+    press_depth: float = _length(0.002, "press past touching")
     mu: float = parameter(0.5, minimum=0.0, sweep="gripper",
                           doc="friction coefficient between pad and object")
-    min_contact_radius: float = parameter(0.005, unit="length", minimum=0.0, strict=True,
-                                          sweep="gripper",
-                                          doc="sharper contacts are too_sharp")
+    min_contact_radius: float = _length(0.005, "sharper contacts are too_sharp")
 
     def __post_init__(self):
         check_parameters(self, GripperError, label="gripper field '{name}'")

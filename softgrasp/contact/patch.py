@@ -175,16 +175,9 @@ def contact_patch(
                                  interior=interior)
 
 
-def quadric_contact_patch(
-    coefficients,
-    pad: Pad,
-    depth: float = DEFAULT_DEPTH,
-    resolution: int = 128,
-    *,
-    slide_to_contact: bool = True,
-    refine: bool = True,
-    interior: str = "auto",
-) -> ContactPatch:
+def quadric_contact_patch(coefficients, pad: Pad, depth: float = DEFAULT_DEPTH,
+                          resolution: int = 128, *, slide_to_contact: bool = True,
+                          refine: bool = True, interior: str = "auto") -> ContactPatch:
     """Contact patch on an analytic quadric; see :func:`contact_patch`."""
     _check_pad(pad)
     gap = QuadricGap(coefficients, pad, interior)
@@ -209,15 +202,8 @@ def quadric_contact_patch(
                             refine)
 
 
-def mesh_contact_patch(
-    mesh,
-    pad: Pad,
-    depth: float = DEFAULT_DEPTH,
-    resolution: int = 128,
-    *,
-    slide_to_contact: bool = True,
-    refine: bool = True,
-) -> ContactPatch:
+def mesh_contact_patch(mesh, pad: Pad, depth: float = DEFAULT_DEPTH, resolution: int = 128, *,
+                       slide_to_contact: bool = True, refine: bool = True) -> ContactPatch:
     """Contact patch on a triangle mesh (metres); see :func:`contact_patch`."""
     _check_pad(pad)
     gap = MeshGap(mesh, pad)

@@ -165,11 +165,8 @@ def seasoning_bottle(faces: int = DEFAULT_FACES) -> trimesh.Trimesh:
     tangent to the skirt), a spout cylinder r = 5 mm (crisp) and a flat spout top. The
     body is the ellipsoid a grasp planner should pick (the paper's Section VII).
 
-    Parameters
-    ----------
-    faces : int, default 8000
-        Approximate number of triangles wanted, 500 to 2,000,000 (see the module
-        docstring on how closely it is met).
+    ``faces`` is the approximate number of triangles wanted, 500 to 2,000,000 (the
+    package docstring says how closely it is met).
     """
     faces = _check_faces(faces)
     body_zc, body_a, body_c = 41.0, 33.0, 55.0
@@ -199,11 +196,8 @@ def sake_bottle(faces: int = DEFAULT_FACES) -> trimesh.Trimesh:
     z = 170 mm; it meets the body in a crisp concave crease) and a flat top (the mouth,
     modelled closed). The body is the ellipsoid a grasp planner should pick.
 
-    Parameters
-    ----------
-    faces : int, default 8000
-        Approximate number of triangles wanted, 500 to 2,000,000 (see the module
-        docstring on how closely it is met).
+    ``faces`` is the approximate number of triangles wanted, 500 to 2,000,000 (the
+    package docstring says how closely it is met).
     """
     faces = _check_faces(faces)
     foot_r, foot_h = 30.0, 6.0
@@ -245,11 +239,8 @@ def snack_bottle(faces: int = DEFAULT_FACES) -> trimesh.Trimesh:
     base), a plastic lid: a flat ledge out to r = 38.5 mm, the lid's cylindrical rim up to
     z = 172 mm and a flat lid top (all edges crisp).
 
-    Parameters
-    ----------
-    faces : int, default 8000
-        Approximate number of triangles wanted, 500 to 2,000,000 (see the module
-        docstring on how closely it is met).
+    ``faces`` is the approximate number of triangles wanted, 500 to 2,000,000 (the
+    package docstring says how closely it is met).
     """
     faces = _check_faces(faces)
     profile = _Profile((0.0, 0.0))
@@ -272,11 +263,8 @@ def pet_bottle(faces: int = DEFAULT_FACES) -> trimesh.Trimesh:
     underside, cylinder r = 16.5 mm, flat top), the neck again, and the cap: a flat ledge,
     a cylinder r = 15 mm and a flat top at z = 205 mm (crisp edges).
 
-    Parameters
-    ----------
-    faces : int, default 8000
-        Approximate number of triangles wanted, 500 to 2,000,000 (see the module
-        docstring on how closely it is met).
+    ``faces`` is the approximate number of triangles wanted, 500 to 2,000,000 (the
+    package docstring says how closely it is met).
     """
     faces = _check_faces(faces)
     body_r, heel_zc, heel_c = 32.5, 6.0, 8.0

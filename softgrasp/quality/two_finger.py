@@ -241,12 +241,7 @@ class FaceNormals:
         ``y_i = 0`` (the whole polytope, no support point to add).
         """
         ids = np.full((2, len(indices)), -1)
-        block_of = np.searchsorted(self._starts, indices, side="right") - 1
-        for number, (kind, payload) in enumerate(self._blocks):
-            mine = np.flatnonzero(block_of == number)
-            if len(mine) == 0:
-                continue
-            local = indices[mine] - self._starts[number]
+        for kind, payload, mine, local in self._by_block(indices):
             if kind == "pair":
                 i, j = payload[0], payload[1]
                 row, col = np.divmod(local, len(j))
@@ -256,6 +251,15 @@ class FaceNormals:
                 ids[side - 1, mine] = edge_ids[local]
         return ids[0], ids[1]
 
+    def _by_block(self, indices: np.ndarray):
+        """``(kind, payload, positions, local indices)`` of every block that holds some of
+        the candidates ``indices``."""
+        block_of = np.searchsorted(self._starts, indices, side="right") - 1
+        for number, (kind, payload) in enumerate(self._blocks):
+            mine = np.flatnonzero(block_of == number)
+            if len(mine):
+                yield kind, payload, mine, indices[mine] - self._starts[number]
+
     def select(self, indices: np.ndarray):
         """``(y (n, 6), t (n,), v_1 (n, 3), v_2 (n, 3))`` of the candidates ``indices``.
 
@@ -264,12 +268,7 @@ class FaceNormals:
         """
         y = np.empty((len(indices), 6))
         t = np.empty(len(indices))
-        block_of = np.searchsorted(self._starts, indices, side="right") - 1
-        for number, (kind, payload) in enumerate(self._blocks):
-            mine = np.flatnonzero(block_of == number)
-            if len(mine) == 0:
-                continue
-            local = indices[mine] - self._starts[number]
+        for kind, payload, mine, local in self._by_block(indices):
             if kind == "pair":
                 i, j, s1, s2, tt = payload
                 row, col = np.divmod(local, len(j))
