@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 
-def positive_finite_float(name: str, value) -> float:
+def positive_finite_float(name: str, value: Any) -> float:
     """Return ``value`` as a float, or raise ValueError naming ``name`` and the value."""
     try:
         number = float(value)

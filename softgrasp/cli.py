@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections.abc import Sequence
 
 from . import __version__
 from .units import UNITS_TO_METRES, unit_scale
@@ -79,7 +80,7 @@ def _area(value, surface):
     return None if value is None else value * surface.scale**2
 
 
-def add_decompose(sub) -> None:
+def add_decompose(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "decompose",
         help="split a mesh into quadric surface regions",
@@ -105,7 +106,7 @@ def add_decompose(sub) -> None:
     _add_cloud_options(p)
 
 
-def run_decompose(args) -> int:
+def run_decompose(args: argparse.Namespace) -> int:
     from .outputs import check_writable, write_json
     from .report import segmentation_to_dict
     from .segmentation import decompose
@@ -148,7 +149,7 @@ def _print_segments(result, limit: int = 12) -> None:
         print(f"   ... {len(result.segments) - limit} more in the JSON")
 
 
-def add_plan(sub) -> None:
+def add_plan(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "plan",
         help="plan parallel-gripper grasps with soft flat pads",
@@ -182,7 +183,7 @@ def add_plan(sub) -> None:
     _add_cloud_options(p, reconstruct=True)
 
 
-def run_plan(args) -> int:
+def run_plan(args: argparse.Namespace) -> int:
     from .gripper import DEFAULT_GRIPPER, load_gripper
     from .outputs import check_writable, write_json
     from .plan_json import plan_to_dict
@@ -234,7 +235,7 @@ def _print_plan(data: dict, top: int) -> None:
               f"{force:>7} {c['opening']:>8.2f}  {direction}")
 
 
-def add_view(sub) -> None:
+def add_view(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "view",
         help="render the point cloud one depth camera sees of a mesh",
@@ -268,7 +269,7 @@ def add_view(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
-def run_view(args) -> int:
+def run_view(args: argparse.Namespace) -> int:
     from .outputs import check_writable
     from .surface import load_mesh
     from .surface.views import render_view
@@ -295,11 +296,11 @@ def run_view(args) -> int:
     return 0
 
 
-def add_objects(sub) -> None:
+def add_objects(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     sub.add_parser("objects", help="list the built-in objects")
 
 
-def run_objects(args) -> int:
+def run_objects(args: argparse.Namespace) -> int:
     from .objects import builtin_names
 
     for name in builtin_names():
@@ -307,7 +308,7 @@ def run_objects(args) -> int:
     return 0
 
 
-def add_sweep(sub) -> None:
+def add_sweep(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "sweep",
         help="plan every object at every point of a parameter grid (resumable)",
@@ -337,7 +338,7 @@ def add_sweep(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
-def run_sweep(args) -> int:
+def run_sweep(args: argparse.Namespace) -> int:
     from .sweep import PARAMETERS, SweepStore, expand_points, load_config
     from .sweep import run_sweep as sweep
 
@@ -380,7 +381,7 @@ def _print_parameters(parameters) -> None:
         print(f"{name:<30} {unit:<8} {p.description}")
 
 
-def add_simulate(sub) -> None:
+def add_simulate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "simulate",
         help="check a planned grasp's predicted resistance in MuJoCo (slip tests)",
@@ -407,7 +408,7 @@ def add_simulate(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
-def run_simulate(args) -> int:
+def run_simulate(args: argparse.Namespace) -> int:
     from .outputs import check_writable, write_json
 
     if args.json:
@@ -464,7 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

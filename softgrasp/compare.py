@@ -17,10 +17,16 @@ one? do two scores rank the grasps alike?); they are answered here once.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .segmentation import default_threshold
+
+if TYPE_CHECKING:
+    from .planner import Candidate
 
 __all__ = ["default_threshold", "distinct_grasps", "distinct_rows", "grasp_key",
            "kendall_tau", "match_grasps", "ranking_agreement", "same_grasp"]
@@ -35,7 +41,8 @@ def _line(direction) -> np.ndarray:
     return -d if d[int(np.argmax(np.abs(d)))] < 0 else d
 
 
-def grasp_key(segment_id, position, approach, closing, decimals: int = KEY_DECIMALS) -> tuple:
+def grasp_key(segment_id: int, position: ArrayLike, approach: ArrayLike, closing: ArrayLike,
+              decimals: int = KEY_DECIMALS) -> tuple:
     """The identity of a physical grasp: its region, centre, approach direction and
     closing line (the closing direction up to sign, since swapping two identical fingers
     changes nothing)."""
@@ -44,7 +51,7 @@ def grasp_key(segment_id, position, approach, closing, decimals: int = KEY_DECIM
             *np.round(_line(closing), decimals))
 
 
-def distinct_grasps(candidates) -> list:
+def distinct_grasps(candidates: Iterable[Candidate]) -> list:
     """The candidates in order, each physical grasp once (the first of its twins)."""
     seen, out = set(), []
     for c in candidates:
@@ -55,22 +62,22 @@ def distinct_grasps(candidates) -> list:
     return out
 
 
-def distinct_rows(table: dict, rows, decimals: int = 6) -> np.ndarray:
+def distinct_rows(table: dict, rows: ArrayLike, decimals: int = 6) -> np.ndarray:
     """The rows of a sweep table (:func:`softgrasp.sweep.analysis.read_table`) that are
     distinct physical grasps, in order; rows of different points never match."""
     seen, out = set(), []
     for i in np.asarray(rows, dtype=int):
-        vector = [[table[f"{name}.{k}"][i] for k in range(3)]
-                  for name in ("position", "approach", "closing")]
-        key = (table["point_id"][i], *grasp_key(table["segment_id"][i], *vector,
-                                                decimals=decimals))
+        position, approach, closing = ([table[f"{name}.{k}"][i] for k in range(3)]
+                                       for name in ("position", "approach", "closing"))
+        key = (table["point_id"][i], *grasp_key(table["segment_id"][i], position, approach,
+                                                closing, decimals=decimals))
         if key not in seen:
             seen.add(key)
             out.append(i)
     return np.array(out, dtype=int)
 
 
-def same_grasp(a, b, distance: float, angle_deg: float = 15.0) -> bool:
+def same_grasp(a: Candidate, b: Candidate, distance: float, angle_deg: float = 15.0) -> bool:
     """Whether two candidates (of plans of one object) are the same grasp: centres within
     ``distance`` (their units), approach directions and closing lines within
     ``angle_deg``."""
@@ -81,7 +88,8 @@ def same_grasp(a, b, distance: float, angle_deg: float = 15.0) -> bool:
                 < distance)
 
 
-def match_grasps(reference, other, distance: float, angle_deg: float = 15.0) -> list:
+def match_grasps(reference: Sequence[Candidate], other: Iterable[Candidate], distance: float,
+                 angle_deg: float = 15.0) -> list:
     """``[(r, o)]``: each grasp of ``other`` with the first grasp of ``reference`` that is
     the same (see :func:`same_grasp`); grasps without a match are left out."""
     pairs = []
@@ -92,7 +100,7 @@ def match_grasps(reference, other, distance: float, angle_deg: float = 15.0) -> 
     return pairs
 
 
-def kendall_tau(a, b) -> tuple[float, int]:
+def kendall_tau(a: ArrayLike, b: ArrayLike) -> tuple[float, int]:
     """Kendall's tau-b between two score lists and the number of pairs they order
     oppositely (exact ties count as neither)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
@@ -110,7 +118,7 @@ def kendall_tau(a, b) -> tuple[float, int]:
     return tau, discordant
 
 
-def ranking_agreement(reference, other, tie_tol: float = 1e-9) -> dict:
+def ranking_agreement(reference: ArrayLike, other: ArrayLike, tie_tol: float = 1e-9) -> dict:
     """How far ranking by ``other`` departs from ranking by ``reference`` (larger better).
 
     Parameters

@@ -39,8 +39,10 @@ import dataclasses
 import os
 import tomllib
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .parameters import check_parameters, parameter
 from .units import factor, si_factor, unit_of, unit_scale
@@ -128,7 +130,7 @@ class Gripper:
                 f"got {self.palm_width!r} m"
             )
 
-    def replace(self, **changes) -> Gripper:
+    def replace(self, **changes: float) -> Gripper:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
@@ -142,7 +144,7 @@ DEFAULT_GRIPPER = Gripper()
 """The documented default: an 85 mm-stroke two-finger gripper with 22 x 38 mm pads."""
 
 
-def load_gripper(path, units: str = "m") -> Gripper:
+def load_gripper(path: str | os.PathLike, units: str = "m") -> Gripper:
     """Read a gripper from a TOML file whose lengths are in ``units`` (see module docs).
 
     Parameters
@@ -202,7 +204,8 @@ def gripper_from_dict(data: dict, units: str = "m", source: str = "gripper") -> 
         raise GripperError(f"{source}: {exc}") from None
 
 
-def gripper_boxes(gripper: Gripper, position, approach, closing, faces) -> list:
+def gripper_boxes(gripper: Gripper, position: ArrayLike, approach: ArrayLike,
+                  closing: ArrayLike, faces: Any) -> list:
     """The gripper's bodies as boxes in a grasp pose, in metres.
 
     Parameters

@@ -74,7 +74,9 @@ def monomial_gradients(points: np.ndarray) -> np.ndarray:
     return np.stack([gx, gy, gz], axis=-2)
 
 
-def triangle_moments(triangles: np.ndarray, chunk: int = 20000):
+def triangle_moments(
+    triangles: np.ndarray, chunk: int = 20000
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Exact moments of each triangle about its own area centroid.
 
     Parameters
@@ -113,7 +115,9 @@ def triangle_moments(triangles: np.ndarray, chunk: int = 20000):
 
 
 
-def sum_moments(area, centroid, M, V):
+def sum_moments(
+    area: np.ndarray, centroid: np.ndarray, M: np.ndarray, V: np.ndarray
+) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
     """Moments of a whole set of pieces about the set's area centroid (numpy, any size).
 
     Parameters are stacked per piece as returned by :func:`triangle_moments`.

@@ -14,7 +14,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -69,7 +71,7 @@ class Constraint:
             return "a positive number" if self.strict else "a non-negative number"
         return f"{noun} {'>' if self.strict else '>='} {self.minimum:g}"
 
-    def validate(self, name: str, value, error=ValueError):
+    def validate(self, name: str, value: Any, error: type[Exception] = ValueError) -> Any:
         """The value normalised (float, int, unit ndarray, str), or ``error`` naming it."""
         if value is None and self.optional:
             return None
@@ -119,11 +121,15 @@ class Constraint:
         return bool(value)
 
 
-def parameter(default=dataclasses.MISSING, *, kind: str = "float", unit: str = "1",
-              minimum: float | None = None, strict: bool = False, choices=(),
-              optional: bool = False, doc: str = "", sweep: str | None = None,
-              default_factory=dataclasses.MISSING) -> dataclasses.Field:
-    """A dataclass field with its :class:`Constraint` (see the module docstring)."""
+def parameter(default: Any = dataclasses.MISSING, *, kind: str = "float", unit: str = "1",
+              minimum: float | None = None, strict: bool = False,
+              choices: Iterable[str] = (), optional: bool = False, doc: str = "",
+              sweep: str | None = None, default_factory: Any = dataclasses.MISSING) -> Any:
+    """A dataclass field with its :class:`Constraint` (see the module docstring).
+
+    Typed ``Any`` so that a declaration reads ``x: float = parameter(...)``, as with
+    :func:`dataclasses.field`.
+    """
     if kind not in KINDS:
         raise ValueError(f"kind: unknown value {kind!r}; expected one of {list(KINDS)}")
     constraint = Constraint(kind, unit, minimum, strict, tuple(choices), optional, doc, sweep)
@@ -139,7 +145,8 @@ def declared_parameters(cls) -> list:
             if "constraint" in f.metadata]
 
 
-def check_parameters(instance, error=ValueError, label: str = "{name}") -> None:
+def check_parameters(instance: object, error: type[Exception] = ValueError,
+                     label: str = "{name}") -> None:
     """Validate and normalise every declared field of a (frozen) dataclass in place.
 
     ``label`` formats the field's name in messages (``"gripper field '{name}'"``).

@@ -7,6 +7,7 @@ pose, the contact patches shaded by pressure, and the values.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -79,9 +80,10 @@ def _candidate_title(result: PlanResult, candidate: Candidate, title: str) -> st
                      f"F_min {q.min_grip_force.value:.2f} N")
     for i, contact in enumerate(candidate.contacts, start=1):
         if contact.in_contact:
-            lines.append(f"pad {i}: A {contact.area * k * k:.1f} {u}²  "
-                         f"e_n {contact.en * k:.2f} {u} (8/15√(A/π) "
-                         f"{contact.en_ciocarlie * k:.2f})")
+            area, en, en_c = (float(v or 0.0) for v in (contact.area, contact.en,
+                                                         contact.en_ciocarlie))
+            lines.append(f"pad {i}: A {area * k * k:.1f} {u}²  e_n {en * k:.2f} {u} "
+                         f"(8/15√(A/π) {en_c * k:.2f})")
     return "\n".join(lines)
 
 
@@ -121,7 +123,8 @@ def _draw_candidate(ax, result: PlanResult, candidate: Candidate, color, title):
     ax.set_title(_candidate_title(result, candidate, title), fontsize=7.5, loc="left")
 
 
-def plot_candidates(result: PlanResult, candidates, path: str, titles=None,
+def plot_candidates(result: PlanResult, candidates: Iterable[Candidate], path: str,
+                    titles: Sequence[str] | None = None,
                     suptitle: str | None = None, columns: int | None = None) -> None:
     """Draw grasps side by side like the paper's Fig. 10 and save the figure.
 

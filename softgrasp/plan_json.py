@@ -160,7 +160,7 @@ def plan_from_dict(data: dict, folder: str | None = None) -> PlanRecord:
                       data, folder)
 
 
-def read_plan_data(plan) -> tuple[dict, str | None]:
+def read_plan_data(plan: str | os.PathLike | dict) -> tuple[dict, str | None]:
     """The raw document of a plan JSON file (or a dict), and the folder it came from.
 
     Raises
@@ -181,6 +181,6 @@ def read_plan_data(plan) -> tuple[dict, str | None]:
     return data, os.path.dirname(os.path.abspath(path))
 
 
-def read_plan(plan) -> PlanRecord:
+def read_plan(plan: str | os.PathLike | dict) -> PlanRecord:
     """A plan JSON file (or its dict) as a :class:`PlanRecord`."""
     return plan_from_dict(*read_plan_data(plan))

@@ -25,11 +25,16 @@ which the planner decides ``"too_sharp"`` and the closed-form patch.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .shapes import ELLIPSOID, ELLIPTIC_CYLINDER, GRASPABLE_TYPES
+
+if TYPE_CHECKING:
+    from .segmentation import Segment
 
 __all__ = ["GRASPABLE_TYPES", "Posture", "postures_for_segment", "generate_postures"]
 CYLINDER_HEIGHTS = (0.0, 0.25, -0.25)  # fractions of l: middle, upper, lower (Sec. V-B)
@@ -100,7 +105,7 @@ def _tip_curvature(semi: np.ndarray, tip: int, along: int, surface: str) -> floa
     return float(semi[tip] / semi[along] ** 2)
 
 
-def postures_for_segment(segment) -> list:
+def postures_for_segment(segment: Segment) -> list:
     """The 24 candidate postures of one ellipsoid or elliptic-cylinder region.
 
     Parameters
@@ -121,6 +126,8 @@ def postures_for_segment(segment) -> list:
     semi = np.asarray(segment.semi_axes, dtype=float)
     center = np.asarray(segment.center, dtype=float)
     out = []
+    approach_axes: tuple[int, ...]
+    heights: tuple[float, ...]
     if surface == ELLIPSOID:
         approach_axes, heights = (0, 1, 2), (0.0,)
     else:
@@ -162,7 +169,7 @@ def postures_for_segment(segment) -> list:
     return out
 
 
-def generate_postures(segments) -> list:
+def generate_postures(segments: Iterable[Segment]) -> list:
     """Candidate postures of every ellipsoid and elliptic cylinder in ``segments``."""
     out = []
     for segment in segments:

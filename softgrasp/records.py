@@ -29,15 +29,19 @@ import dataclasses
 import math
 import types
 import typing
+from typing import TYPE_CHECKING, Any, SupportsFloat
 
 import numpy as np
 
 from .units import factor, si_factor, unit_of
 
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
 __all__ = ["flatten", "from_plain", "null_plain", "plain_number", "to_plain"]
 
 
-def plain_number(x):
+def plain_number(x: SupportsFloat) -> float | None:
     """A float for JSON: NaN and infinities become None."""
     x = float(x)
     return x if math.isfinite(x) else None
@@ -75,13 +79,14 @@ def _plain_array(a: np.ndarray, scale: float):
 def _measure_plain(name: str, result, kind: str, metres_per_unit: float,
                    with_bounds: bool, expand_none: bool = False) -> dict:
     scale = factor(kind, metres_per_unit)
+    out: dict = {}
     if result is None:
-        out = {name: None}
+        out[name] = None
         if with_bounds:
             out[f"{name}_bounds"] = [None, None] if expand_none else None
         out[f"{name}_status"] = None
         return out
-    out = {name: plain_number(result.value * scale)}
+    out[name] = plain_number(result.value * scale)
     if with_bounds:
         out[f"{name}_bounds"] = [plain_number(result.lower * scale),
                                  plain_number(result.upper * scale)]
@@ -109,7 +114,7 @@ def _has_bounds(cls) -> bool:
     return cls is not None and {"lower", "upper"} <= {f.name for f in dataclasses.fields(cls)}
 
 
-def to_plain(record, metres_per_unit: float = 1.0, expand_none: bool = False) -> dict:
+def to_plain(record: Any, metres_per_unit: float = 1.0, expand_none: bool = False) -> dict:
     """A dataclass instance as plain data, lengths in units of ``metres_per_unit`` metres.
 
     ``expand_none``: missing nested records and vectors become their fields and
@@ -139,7 +144,7 @@ def to_plain(record, metres_per_unit: float = 1.0, expand_none: bool = False) ->
     return out
 
 
-def null_plain(cls, expand_none: bool = False) -> dict:
+def null_plain(cls: type[DataclassInstance], expand_none: bool = False) -> dict:
     """The plain form of a missing ``cls`` record: every field present, all None."""
     out: dict = {}
     hints = typing.get_type_hints(cls)
@@ -159,7 +164,8 @@ def null_plain(cls, expand_none: bool = False) -> dict:
     return out
 
 
-def from_plain(cls, data: dict, metres_per_unit: float = 1.0):
+def from_plain(cls: type[DataclassInstance], data: dict,
+               metres_per_unit: float = 1.0) -> Any:
     """A ``cls`` instance (SI) from its plain form in units of ``metres_per_unit`` metres.
 
     Fields the data lacks take their default, or None; solver results (``measure``
@@ -229,7 +235,7 @@ def _non_optional(hint):
     return hint
 
 
-def flatten(value, key: str = "", row: dict | None = None) -> dict:
+def flatten(value: Any, key: str = "", row: dict | None = None) -> dict:
     """Plain data as one flat row: nested keys joined by dots, list items by their index,
     a list of names as one space-separated string."""
     row = {} if row is None else row

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -271,7 +272,7 @@ def _initial_state(graph: SurfaceGraph, floor: float, shape_weight: float) -> _C
     count = np.zeros(2 * n, dtype=np.int64)
     links = (start, count, np.arange(2 * n, dtype=np.int64),
              np.full(2 * n, -1, dtype=np.int64), np.zeros(2 * n, dtype=np.int64))
-    pool_size, size = _kernels.init_state(
+    pool_size, size = _kernels.init_state(  # type: ignore[call-arg]  # numba dispatcher
         n, fa, fb, graph.edge_length, node_area, perimeter, floor, shape_weight,
         *heap, *pool, start, count,
     )
@@ -320,7 +321,7 @@ def _run_clustering(state: _ClusterState, n: int, t_norm: float, args: tuple,
 
         bar = tqdm(total=len(state.merges[0]), desc="clustering", unit="merge", leave=False)
     while True:
-        status = _kernels.run(
+        status = _kernels.run(  # type: ignore[call-arg]  # numba dispatcher
             *state.heap, *state.pool, *state.links, n, state.node_area, state.node_centroid,
             state.node_M, state.node_V, state.perimeter, state.alive, *state.merges,
             state.counters, t_norm, *args, 5000,
@@ -351,7 +352,7 @@ def _grow(arrays, used: int):
 
 
 def decompose(
-    source,
+    source: Any,
     units: str | None = None,
     threshold: float | None = None,
     settings: DecompositionSettings | None = None,

@@ -20,6 +20,7 @@ anything else (``"1"``, ``"N"``, ``"kg"``, ``"kg/m^3"``, ``"s"``)
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 __all__ = ["LENGTH_POWERS", "UNITS_TO_METRES", "factor", "quantity", "si_factor",
            "unit_label", "unit_of", "unit_scale"]
@@ -64,8 +65,9 @@ def unit_label(kind: str, units: str) -> str:
     return f"{units}^{power}"
 
 
-def quantity(kind: str = "1", default=dataclasses.MISSING, *, default_factory=dataclasses.MISSING,
-             serialize: bool = True, doc: str = "", **metadata):
+def quantity(kind: str = "1", default: Any = dataclasses.MISSING, *,
+             default_factory: Any = dataclasses.MISSING, serialize: bool = True, doc: str = "",
+             **metadata: Any) -> Any:
     """A dataclass field that declares its quantity's kind (see the module docstring).
 
     ``serialize=False`` keeps the field out of plain-data views (JSON, table rows): large

@@ -24,7 +24,7 @@ def segment_colors(result: Segmentation, seed: int = 0) -> np.ndarray:
     strong = matplotlib.colormaps["tab10"]
     soft = matplotlib.colormaps["tab20"]
     n = len(result.segments)
-    colors = [strong(i) for i in range(min(n, 10))]
+    colors: list = [strong(i) for i in range(min(n, 10))]
     tail = np.arange(max(n - 10, 0))
     np.random.default_rng(seed).shuffle(tail)
     colors += [soft(i % 20) for i in tail]

@@ -194,3 +194,59 @@ def test_the_checks_can_disagree():
            "if quadrature == 'point': pass\n")
     found = kind_tests(ast.parse(old))
     assert sorted(f.split(":")[0] for f in found) == ["line 1", "line 2", "line 3"]  # not 4
+
+
+def _is_public_function(node, owner: str | None) -> bool:
+    if node.name.startswith("_") and node.name != "__init__":
+        return False
+    return not _is_numba(node) and (owner is None or not owner.startswith("_"))
+
+
+def unannotated(tree) -> list:
+    """Public functions and methods with a parameter or return value left unannotated."""
+    found = []
+
+    def check(fn, owner=None):
+        if not _is_public_function(fn, owner):
+            return
+        args = fn.args.posonlyargs + fn.args.args + fn.args.kwonlyargs
+        args += [a for a in (fn.args.vararg, fn.args.kwarg) if a is not None]
+        bare = [a.arg for a in args if a.annotation is None and a.arg not in ("self", "cls")]
+        if bare or (fn.returns is None and fn.name != "__init__"):
+            found.append(f"{owner + '.' if owner else ''}{fn.name} (line {fn.lineno})")
+
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+            check(node)
+        elif isinstance(node, ast.ClassDef):
+            for sub in node.body:
+                if isinstance(sub, ast.FunctionDef | ast.AsyncFunctionDef):
+                    check(sub, node.name)
+    return found
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_every_public_function_has_type_hints(name):
+    found = unannotated(ast.parse(MODULES[name].read_text(encoding="utf-8")))
+    assert not found, f"{name}: " + ", ".join(found)
+
+
+def test_the_hint_check_can_disagree():
+    code = "def f(x: int) -> int: ...\ndef g(x): ...\ndef _h(x): ...\nclass A:\n" \
+           "    def m(self, y: str): ...\n"
+    assert unannotated(ast.parse(code)) == ["g (line 2)", "A.m (line 5)"]
+
+
+@pytest.mark.parametrize("tool", ["mypy", "ruff"])
+def test_the_type_checker_and_the_linter_run_clean(tool):
+    import shutil
+    import subprocess
+    import sys
+
+    executable = shutil.which(tool, path=str(pathlib.Path(sys.executable).parent))
+    if executable is None:
+        pytest.skip(f"{tool} is not installed (pip install -e '.[dev]')")
+    command = [executable] if tool == "mypy" else [executable, "check", str(PACKAGE)]
+    done = subprocess.run(command, cwd=PACKAGE.parent, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stdout[-3000:] + done.stderr[-2000:]

@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.special import ellipe
 
 __all__ = ["ELLIPSE_MODELS", "eccentricity_ellipse", "eccentricity_strip"]
@@ -49,7 +50,7 @@ def _scalar_or_array(result: np.ndarray):
     return float(result) if result.ndim == 0 else result
 
 
-def eccentricity_ellipse(a, b, model: str = "exact"):
+def eccentricity_ellipse(a: ArrayLike, b: ArrayLike, model: str = "exact") -> float | np.ndarray:
     """Eccentricity ``e_n`` of an elliptic Winkler patch.
 
     The pressure is ``s = pmax (1 - x^2/a^2 - y^2/b^2)`` over the ellipse with semi-axes
@@ -116,7 +117,7 @@ def _excess_over_t3(t: np.ndarray) -> np.ndarray:
     return np.where(t < 0.1, series, direct)
 
 
-def eccentricity_strip(a, b):
+def eccentricity_strip(a: ArrayLike, b: ArrayLike) -> float | np.ndarray:
     """Eccentricity ``e_n`` of a rectangular Winkler patch (cylinder contact).
 
     The patch is the rectangle ``|x| <= a, |y| <= b`` with pressure

@@ -13,9 +13,14 @@ barycentrically, exact for the mesh and without a spatial index).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from softgrasp.contact.pad import Pad
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = [
     "INTERIOR_CHOICES",
@@ -29,7 +34,7 @@ INTERIOR_CHOICES = ("auto", "negative", "positive")
 _CHUNK = 2_000_000  # candidate (triangle, node) pairs per vectorized batch
 
 
-def validate_coefficients(coefficients) -> np.ndarray:
+def validate_coefficients(coefficients: Any) -> np.ndarray:
     """Return quadric coefficients as a finite (10,) float array or raise ValueError.
 
     ``coefficients`` may be an array or any object with a ``coefficients`` attribute (a
@@ -83,7 +88,7 @@ class QuadricGap:
     ``"negative"`` / ``"positive"`` fix the object to ``f < 0`` / ``f > 0``.
     """
 
-    def __init__(self, coefficients, pad: Pad, interior: str = "auto"):
+    def __init__(self, coefficients: Any, pad: Pad, interior: str = "auto"):
         if interior not in INTERIOR_CHOICES:
             raise ValueError(f"interior must be one of {INTERIOR_CHOICES}, got {interior!r}")
         self.coefficients = validate_coefficients(coefficients)
@@ -192,7 +197,7 @@ class MeshGap:
     first crossing ahead of it.
     """
 
-    def __init__(self, mesh, pad: Pad):
+    def __init__(self, mesh: trimesh.Trimesh, pad: Pad):
         vertices = np.asarray(getattr(mesh, "vertices", None), dtype=float)
         faces = np.asarray(getattr(mesh, "faces", None))
         if vertices.ndim != 2 or vertices.shape[1:] != (3,) or faces.ndim != 2 or not len(faces):

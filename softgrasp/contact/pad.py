@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from softgrasp._validation import positive_finite_float
 
@@ -88,11 +89,11 @@ class Pad:
         """(3, 3) rows ``width_axis, height_axis, normal``: world -> pad coordinates."""
         return np.stack([self.width_axis, self.height_axis, self.normal])
 
-    def to_pad(self, points) -> np.ndarray:
+    def to_pad(self, points: ArrayLike) -> np.ndarray:
         """World points (..., 3) to pad coordinates (..., 3): ``(xi, eta, along normal)``."""
         return (np.asarray(points, dtype=float) - self.center) @ self.rotation().T
 
-    def to_world(self, xi, eta, along_normal=0.0) -> np.ndarray:
+    def to_world(self, xi: ArrayLike, eta: ArrayLike, along_normal: ArrayLike = 0.0) -> np.ndarray:
         """Pad coordinates (broadcast arrays) to world points (..., 3), metres."""
         xi, eta, along_normal = np.broadcast_arrays(
             np.asarray(xi, dtype=float), np.asarray(eta, dtype=float),

@@ -25,12 +25,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import minimize
 
 from softgrasp.contact.gap import MeshGap, QuadricGap
 from softgrasp.contact.pad import Pad, positive_finite_float
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = [
     "DEFAULT_DEPTH",
@@ -117,7 +121,7 @@ class ContactPatch:
 
 
 def contact_patch(
-    surface,
+    surface: Any,
     pad: Pad,
     depth: float = DEFAULT_DEPTH,
     resolution: int = 128,
@@ -175,7 +179,7 @@ def contact_patch(
                                  interior=interior)
 
 
-def quadric_contact_patch(coefficients, pad: Pad, depth: float = DEFAULT_DEPTH,
+def quadric_contact_patch(coefficients: Any, pad: Pad, depth: float = DEFAULT_DEPTH,
                           resolution: int = 128, *, slide_to_contact: bool = True,
                           refine: bool = True, interior: str = "auto") -> ContactPatch:
     """Contact patch on an analytic quadric; see :func:`contact_patch`."""
@@ -202,7 +206,8 @@ def quadric_contact_patch(coefficients, pad: Pad, depth: float = DEFAULT_DEPTH,
                             refine)
 
 
-def mesh_contact_patch(mesh, pad: Pad, depth: float = DEFAULT_DEPTH, resolution: int = 128, *,
+def mesh_contact_patch(mesh: trimesh.Trimesh, pad: Pad, depth: float = DEFAULT_DEPTH,
+                       resolution: int = 128, *,
                        slide_to_contact: bool = True, refine: bool = True) -> ContactPatch:
     """Contact patch on a triangle mesh (metres); see :func:`contact_patch`."""
     _check_pad(pad)

@@ -6,6 +6,7 @@ import importlib.util
 import math
 import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -256,7 +257,7 @@ def pybullet_duck(z_up: bool = True) -> trimesh.Trimesh:
             f"pybullet_data at {pybullet_data.getDataPath()!r} has no duck.obj; "
             "reinstall it: pip install --force-reinstall pybullet"
         )
-    loaded = trimesh.load(path, force="mesh", process=False)
+    loaded: Any = trimesh.load(path, force="mesh", process=False)
     vertices = np.asarray(loaded.vertices, dtype=np.float64) * PYBULLET_DUCK_SCALE_MM
     unique, inverse = np.unique(vertices, axis=0, return_inverse=True)
     tri = inverse.reshape(-1)[np.asarray(loaded.faces, dtype=np.int64)]

@@ -30,9 +30,12 @@ of faces here holds of points.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..contact.gap import quadric_matrices, validate_coefficients
 from ..surface import Collider
@@ -62,7 +65,7 @@ class CollisionReport:
     pressed: tuple
 
 
-def quadric_distance(coefficients, points) -> np.ndarray:
+def quadric_distance(coefficients: Any, points: ArrayLike) -> np.ndarray:
     """First-order distance ``|f(p)| / |grad f(p)|`` of points (n, 3) to a quadric, m."""
     quadratic, linear, constant = quadric_matrices(validate_coefficients(coefficients))
     p = np.asarray(points, dtype=float)
@@ -73,8 +76,9 @@ def quadric_distance(coefficients, points) -> np.ndarray:
         return np.where(norm > 0, np.abs(value) / norm, np.inf)
 
 
-def check_gripper(collider: Collider, boxes, target: int, seam_tolerance: float,
-                  coefficients=None) -> CollisionReport:
+def check_gripper(collider: Collider, boxes: Sequence[tuple[str, np.ndarray, np.ndarray]],
+                  target: int, seam_tolerance: float,
+                  coefficients: Any = None) -> CollisionReport:
     """Test the gripper's bodies against the surface minus the pads' pressed patches.
 
     Parameters

@@ -19,6 +19,7 @@ The contact normal is the pad normal (a flat Winkler pad pushes only along it).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 import trimesh
@@ -36,6 +37,9 @@ from ..postures import Posture
 from ..shapes import ELLIPTIC_CYLINDER
 from ..surface import Surface
 from .results import ContactResult, QuadricContact
+
+if TYPE_CHECKING:
+    from ..segmentation import Segment
 
 __all__ = ["ciocarlie_en", "faces_under_pad", "initial_pads", "patch_load_points",
            "planned_contacts", "quadric_contact", "surface_contact"]
@@ -62,7 +66,7 @@ def planned_contacts(posture: Posture, gripper: Gripper) -> tuple:
                  for pad in initial_pads(posture, gripper))
 
 
-def quadric_contact(segment, posture: Posture, pad: Pad, gripper: Gripper,
+def quadric_contact(segment: Segment, posture: Posture, pad: Pad, gripper: Gripper,
                     resolution: int) -> QuadricContact:
     """The patch on the fitted quadric: closed form where it is exact, else numerical."""
     d = gripper.press_depth
@@ -128,8 +132,8 @@ def patch_load_points(patch: ContactPatch) -> tuple[np.ndarray, np.ndarray]:
     return patch.pad.to_world(xi[mask], eta[mask], along), delta[mask]
 
 
-def surface_contact(surface: Surface, segment, posture: Posture, pad: Pad, gripper: Gripper,
-                    resolution: int) -> ContactResult:
+def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: Pad,
+                    gripper: Gripper, resolution: int) -> ContactResult:
     """One pad's Winkler patch on the surface (its triangles, or the region's quadric
     when it has none), with the quadric's patch beside it."""
     mesh = surface.contact_mesh

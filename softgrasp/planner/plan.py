@@ -10,12 +10,14 @@ rank them by ``epsilon``. Everything inside is in SI units (m, N, N·m);
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable, Sequence
+from typing import Any
 
 import numpy as np
 
 from ..gripper import DEFAULT_GRIPPER, Gripper
 from ..postures import generate_postures
-from ..segmentation import Segmentation, decompose
+from ..segmentation import Segment, Segmentation, decompose
 from ..shapes import GRASPABLE_TYPES
 from ..surface import load_surface
 from .results import STATUSES, PlanResult
@@ -25,7 +27,7 @@ from .stages import Evaluation, evaluate, rank
 __all__ = ["plan", "select_targets"]
 
 
-def select_targets(segments, targets=None) -> list:
+def select_targets(segments: Sequence[Segment], targets: Iterable[int] | None = None) -> list:
     """The regions to plan on: every ellipsoid and elliptic cylinder, or the ids given."""
     if targets is None:
         return [s for s in segments if s.type in GRASPABLE_TYPES]
@@ -63,13 +65,13 @@ def _summary(candidates, n_targets: int) -> str:
 
 
 def plan(
-    source,
+    source: Any,
     units: str | None = None,
     gripper: Gripper | None = None,
     mu: float | None = None,
     depth: float | None = None,
     threshold: float | None = None,
-    targets=None,
+    targets: Iterable[int] | None = None,
     settings: PlanSettings | None = None,
     progress: bool = False,
 ) -> PlanResult:

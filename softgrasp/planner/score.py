@@ -21,6 +21,9 @@ Epsilon is a wrench radius per unit total normal force (forces in N, torques div
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 
 from ..quality import Contact, EpsilonResult, ferrari_canny, min_effort, wrench_ball
@@ -31,7 +34,7 @@ from .settings import FC_EDGES, STANDARD_GRAVITY, PlanSettings
 __all__ = ["grasp_quality", "ranking_key"]
 
 
-def grasp_quality(contacts, props: ObjectProperties, mu: float,
+def grasp_quality(contacts: Sequence[Any], props: ObjectProperties, mu: float,
                   settings: PlanSettings) -> GraspQuality:
     """The quality values of a two-pad grasp (see the module docstring)."""
     com, scale = props.center_of_mass, props.torque_scale
@@ -54,7 +57,7 @@ def grasp_quality(contacts, props: ObjectProperties, mu: float,
     )
 
 
-def ranking_key(candidate) -> tuple:
+def ranking_key(candidate: Any) -> tuple:
     """Sort key of ``ok`` candidates: largest epsilon first, then largest polyhedral
     epsilon, then generation order."""
     q = candidate.quality

@@ -27,18 +27,23 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..gripper import Gripper, gripper_boxes
 from ..postures import Posture
-from ..surface import ObjectProperties, Surface
+from ..surface import Collider, ObjectProperties, Surface
 from .collide import CollisionReport, check_gripper
 from .pads import initial_pads, planned_contacts, surface_contact
 from .results import Candidate, GraspQuality
 from .score import grasp_quality, ranking_key
 from .settings import PlanSettings
+
+if TYPE_CHECKING:
+    from ..segmentation import Segment
 
 __all__ = ["MIN_SEEN_FRACTION", "Evaluation", "PadPlacement", "collide", "evaluate",
            "geometric_filter", "place_pads", "rank", "score"]
@@ -61,14 +66,14 @@ class Evaluation:
     props: ObjectProperties
     timings: dict = field(default_factory=lambda: {"patches": 0.0, "collision": 0.0,
                                                    "quality": 0.0})
-    _collider: object = None
+    _collider: Collider | None = None
 
     @property
     def seam(self) -> float:
         return self.settings.seam(self.gripper.press_depth)
 
     @property
-    def collider(self):
+    def collider(self) -> Collider:
         if self._collider is None:
             t0 = time.perf_counter()
             self._collider = self.surface.collider(self.labels)
@@ -101,7 +106,8 @@ def _candidate(index: int, posture: Posture, status: str, reason: str, **fields)
                      curvatures=posture.curvatures, posture=posture, **fields)
 
 
-def geometric_filter(postures, members, gripper: Gripper) -> tuple[list, list]:
+def geometric_filter(postures: Sequence[Posture], members: Iterable[int],
+                     gripper: Gripper) -> tuple[list, list]:
     """``too_wide`` and ``too_sharp`` judged on the quadric alone.
 
     Returns ``(rejected, pending)``: ``(index, Candidate)`` pairs, and the indices that
@@ -127,7 +133,7 @@ def geometric_filter(postures, members, gripper: Gripper) -> tuple[list, list]:
     return rejected, pending
 
 
-def place_pads(ev: Evaluation, segment, first: Posture) -> PadPlacement:
+def place_pads(ev: Evaluation, segment: Segment, first: Posture) -> PadPlacement:
     """Slide both pads of ``first`` onto the surface and press them (the patches)."""
     g = ev.gripper
     t0 = time.perf_counter()
@@ -140,8 +146,8 @@ def place_pads(ev: Evaluation, segment, first: Posture) -> PadPlacement:
         return PadPlacement(contacts, None, None, "no_contact",
                             f"pad {' and '.join(map(str, missing))} meets no surface of the "
                             f"mesh")
-    touch = np.array([first.half_width - contacts[0].slide_offset,
-                      -first.half_width + contacts[1].slide_offset])
+    slide = [float(ct.slide_offset or 0.0) for ct in contacts]  # set once in contact
+    touch = np.array([first.half_width - slide[0], -first.half_width + slide[1]])
     opening = float(touch[0] - touch[1])
     faces = touch + np.array([-g.press_depth, g.press_depth])
     if opening > g.max_opening:
@@ -151,7 +157,7 @@ def place_pads(ev: Evaluation, segment, first: Posture) -> PadPlacement:
     return PadPlacement(contacts, faces, opening, "ok", "")
 
 
-def collide(ev: Evaluation, segment, first: Posture, placement: PadPlacement,
+def collide(ev: Evaluation, segment: Segment, first: Posture, placement: PadPlacement,
             approach_sign: float) -> tuple[CollisionReport, list]:
     """The gripper's bodies in the pressed pose against the surface (one approach sign)."""
     t0 = time.perf_counter()
@@ -231,7 +237,7 @@ def _evaluate_group(ev: Evaluation, postures, members) -> list:
     return results
 
 
-def evaluate(ev: Evaluation, postures, progress: bool = False) -> list:
+def evaluate(ev: Evaluation, postures: Sequence[Posture], progress: bool = False) -> list:
     """Every posture's candidate, in generation order (see the module docstring)."""
     groups: dict = {}
     for index, posture in enumerate(postures):
@@ -252,7 +258,7 @@ def evaluate(ev: Evaluation, postures, progress: bool = False) -> list:
     return out
 
 
-def rank(candidates) -> tuple[list, list]:
+def rank(candidates: Sequence[Candidate]) -> tuple[list, list]:
     """Rank the ``ok`` candidates (best first, see
     :func:`softgrasp.planner.score.ranking_key`).
 

@@ -9,6 +9,7 @@ the modelling overhead, not the solver, is what dominates small problems.
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import Any
 
 import clarabel
 import numpy as np
@@ -20,7 +21,7 @@ _SOLVED = {clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved}
 _INFEASIBLE = {clarabel.SolverStatus.PrimalInfeasible, clarabel.SolverStatus.AlmostPrimalInfeasible}
 
 
-def validate_backend(backend) -> str:
+def validate_backend(backend: str) -> str:
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
     return backend
@@ -48,7 +49,7 @@ def clarabel_settings(tolerance: float = 1e-9) -> clarabel.DefaultSettings:
 _DEFAULT_SETTINGS = clarabel_settings()
 
 
-def status_name(status) -> str:
+def status_name(status: clarabel.SolverStatus) -> str:
     """Map a Clarabel status to this package's vocabulary."""
     if status in _SOLVED:
         return "optimal"
@@ -98,14 +99,16 @@ class ReusableSolver:
     programs, so values are written into the cached solver (Clarabel's data update) instead.
     """
 
-    def __init__(self, q: np.ndarray, pattern: SparsePattern, cones, settings=None):
+    def __init__(self, q: np.ndarray, pattern: SparsePattern, cones: list,
+                 settings: clarabel.DefaultSettings | None = None):
         self.q = q
         self.pattern = pattern
         self.cones = cones
         self.settings = settings or _DEFAULT_SETTINGS
-        self.solver = None
+        self.solver: Any = None
 
-    def solve(self, A_dense: np.ndarray, b: np.ndarray):
+    def solve(self, A_dense: np.ndarray,
+              b: np.ndarray) -> tuple[str, np.ndarray | None, np.ndarray | None]:
         """Return ``(status, x, z)``; never raises on solver trouble."""
         try:
             if self.solver is None:
@@ -121,7 +124,10 @@ class ReusableSolver:
         return status_name(solution.status), np.asarray(solution.x), np.asarray(solution.z)
 
 
-def solve_clarabel(q, A, b, cones, settings=None):
+def solve_clarabel(
+    q: np.ndarray, A: sp.csc_matrix, b: np.ndarray, cones: list,
+    settings: clarabel.DefaultSettings | None = None,
+) -> tuple[str, np.ndarray | None, np.ndarray | None, Any]:
     """Run Clarabel; return ``(status, x, z, solution)`` and never raise on solver trouble."""
     try:
         solver = clarabel.DefaultSolver(empty_quadratic(len(q)), q, A, b, cones,

@@ -18,9 +18,11 @@ With ``p = 1`` the wrenches a contact can apply form the flat ellipsoid
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 CONTACT_MODELS = ("frictionless", "hard", "soft")
 
@@ -131,7 +133,7 @@ class Contact:
                        rotation @ self.normal, self.mu, self.en, self.model)
 
 
-def validate_contacts(contacts) -> tuple[Contact, ...]:
+def validate_contacts(contacts: Contact | Iterable[Contact]) -> tuple[Contact, ...]:
     """Check that ``contacts`` is a non-empty sequence of :class:`Contact`."""
     if isinstance(contacts, Contact):
         contacts = (contacts,)
@@ -147,11 +149,11 @@ def validate_contacts(contacts) -> tuple[Contact, ...]:
     return contacts
 
 
-def validate_center(center) -> np.ndarray:
+def validate_center(center: ArrayLike) -> np.ndarray:
     return _finite_vector(center, "center", 3)
 
 
-def validate_torque_scale(torque_scale) -> float:
+def validate_torque_scale(torque_scale: float) -> float:
     return _finite_scalar(torque_scale, "torque_scale", minimum=0.0, strict=True)
 
 
@@ -162,7 +164,8 @@ def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
-def wrench_maps(contacts, center, torque_scale: float = 1.0) -> np.ndarray:
+def wrench_maps(contacts: Sequence[Contact], center: ArrayLike,
+                torque_scale: float = 1.0) -> np.ndarray:
     """Matrices mapping each contact's force vector to the object wrench.
 
     Parameters
@@ -189,7 +192,8 @@ def wrench_maps(contacts, center, torque_scale: float = 1.0) -> np.ndarray:
     return maps
 
 
-def unit_wrench_sets(contacts, center, torque_scale: float) -> tuple[np.ndarray, np.ndarray]:
+def unit_wrench_sets(contacts: Sequence[Contact], center: ArrayLike,
+                     torque_scale: float) -> tuple[np.ndarray, np.ndarray]:
     """The wrench set of each contact at unit normal force, ``E_i = {c_i + B_i v : ||v|| <= 1}``.
 
     Returns

@@ -45,11 +45,13 @@ Clarabel's sparse matrices directly from a pattern cached per structure (the fas
 from __future__ import annotations
 
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
 import clarabel
 import numpy as np
+from numpy.typing import ArrayLike
 
 from softgrasp.quality._conic import (
     ReusableSolver,
@@ -58,6 +60,7 @@ from softgrasp.quality._conic import (
     validate_backend,
 )
 from softgrasp.quality.contact import (
+    Contact,
     _finite_vector,
     validate_center,
     validate_contacts,
@@ -111,7 +114,9 @@ def _structure(dimensions: tuple[int, ...], objective: str, equations: int = 6):
     k = len(dimensions)
     n = 4 * k + (objective == "max_normal")
     t = 4 * k  # index of the max_normal epigraph variable
-    zero_rows, nonneg_rows, soc_blocks = [], [], []
+    zero_rows: list = []
+    nonneg_rows: list = []
+    soc_blocks: list = []
     # Rows are recorded as (coefficient list [(col, value)], b-kind) with values filled later.
     zero_rows.extend(("equilibrium", r) for r in range(equations))
     for i, dim in enumerate(dimensions):
@@ -250,7 +255,8 @@ def _independent_equations(contacts, maps, wrench):
     return np.einsum("jr,kjc->krc", basis, maps), basis.T @ wrench, reachable
 
 
-def min_effort(contacts, wrench, center, objective="max_normal", backend="clarabel"):
+def min_effort(contacts: Sequence[Contact], wrench: ArrayLike, center: ArrayLike,
+               objective: str = "max_normal", backend: str = "clarabel") -> EffortResult:
     """Least effort with which the contacts resist an external wrench.
 
     Parameters

@@ -32,11 +32,13 @@ Bounds (derivations in ``docs/quality.md``):
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
 import clarabel
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import ConvexHull, QhullError
 
 from softgrasp.quality._conic import (
@@ -46,6 +48,7 @@ from softgrasp.quality._conic import (
     validate_backend,
 )
 from softgrasp.quality.contact import (
+    Contact,
     _finite_scalar,
     unit_wrench_sets,
     validate_center,
@@ -111,7 +114,7 @@ class WrenchSpace:
         self.k = c.shape[0]
         self.M = np.concatenate([c[:, :, None], B], axis=2)  # (k, 6, 4): w = M_i [λ, y]
 
-    def pieces(self, U: np.ndarray):
+    def pieces(self, U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``h_i(u)`` (N, k) and ``B_iᵀu`` (N, k, 3) for directions ``U`` (N, 6)."""
         BtU = np.einsum("kjm,nj->nkm", self.B, U)
         return U @ self.c.T + np.linalg.norm(BtU, axis=2), BtU
@@ -189,7 +192,7 @@ def _closure_margin(space: WrenchSpace, backend: str) -> float:
             return np.nan
         status = cvxpy_status_name(problem.status)
         if status == "optimal":
-            return float(s.value)
+            return float(s.value)  # type: ignore[arg-type]  # cvxpy: set when optimal
         return 0.0 if status == "infeasible" else np.nan
     solver = _closure_program(k)
     A = np.zeros((7 + 4 * k, 4 * k + 1))
@@ -290,7 +293,7 @@ def _nearest_points(space: WrenchSpace, u: np.ndarray, slack: float = 1e-6) -> l
     active = pieces[values >= values.max() - slack * max(1.0, abs(values.max()))]
     weights = np.full(len(active), 1.0 / len(active))
     gram = active @ active.T
-    step = 1.0 / max(np.linalg.norm(gram, 2), 1e-300)
+    step = 1.0 / max(float(np.linalg.norm(gram, 2)), 1e-300)
     for _ in range(200):
         weights = _project_simplex(weights - step * (gram @ weights))
     return [points[0], weights @ active]
@@ -329,8 +332,9 @@ def _descend(space, u, value, backend, max_steps=40, rtol=1e-10):
     return u, value, solves
 
 
-def wrench_ball(contacts, center, torque_scale, norm="L1", tol=1e-2, backend="clarabel",
-                max_iterations=60, method="auto"):
+def wrench_ball(contacts: Sequence[Contact], center: ArrayLike, torque_scale: float,
+                norm: str = "L1", tol: float = 1e-2, backend: str = "clarabel",
+                max_iterations: int = 60, method: str = "auto") -> EpsilonResult:
     """Ferrari–Canny epsilon of a grasp on the exact friction cones, with certified bounds.
 
     Parameters
@@ -489,10 +493,10 @@ def _qhull_bounds(space, u_best, upper, tol, backend, max_iterations, samples):
 def _initial_points(space: WrenchSpace, u_best: np.ndarray, directions: np.ndarray):
     """Support points of ``W``: around the weakest direction, along the axes, at samples."""
     tangent = np.linalg.svd(u_best[None])[2][1:]  # (5, 6) orthonormal, orthogonal to u_best
-    stencil = []
+    rows = []
     for spread in _STENCIL_SPREADS:
-        stencil += [u_best + spread * t for t in tangent] + [u_best - spread * t for t in tangent]
-    stencil = np.array(stencil)
+        rows += [u_best + spread * t for t in tangent] + [u_best - spread * t for t in tangent]
+    stencil = np.array(rows)
     stencil /= np.linalg.norm(stencil, axis=1, keepdims=True)
     probes = np.concatenate([stencil, np.eye(6), -np.eye(6), directions])
     seeds = [space.support_point(probes)] + [np.array(_nearest_points(space, u_best))]

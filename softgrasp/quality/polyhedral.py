@@ -17,12 +17,15 @@ unit normals), ``eps = min(-offset)``: no per-facet optimisation is needed.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import ConvexHull, QhullError
 
 from softgrasp.quality.contact import (
+    Contact,
     unit_wrench_sets,
     validate_center,
     validate_contacts,
@@ -70,7 +73,8 @@ def cone_directions(dimension: int, edges: int) -> np.ndarray:
     return np.stack([radius * np.cos(azimuth), radius * np.sin(azimuth), height], axis=1)
 
 
-def linearized_wrenches(contacts, center, torque_scale, edges):
+def linearized_wrenches(contacts: Sequence[Contact], center: ArrayLike, torque_scale: float,
+                        edges: int) -> list[np.ndarray]:
     """Per contact, the wrenches (m_i, 6) of the linearized unit-normal-force set."""
     c, B = unit_wrench_sets(contacts, center, torque_scale)
     return [c[i] + cone_directions(contact.cone_dimension, edges) @ B[i].T
@@ -84,7 +88,8 @@ def _hull_vertices(points: np.ndarray) -> np.ndarray:
         return points  # not full-dimensional yet: keep everything
 
 
-def ferrari_canny(contacts, center, torque_scale, norm="L1", edges=8):
+def ferrari_canny(contacts: Sequence[Contact], center: ArrayLike, torque_scale: float,
+                  norm: str = "L1", edges: int = 8) -> PolyhedralResult:
     """Polyhedral Ferrari–Canny epsilon with linearized friction cones (qhull).
 
     Parameters

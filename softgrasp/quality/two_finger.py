@@ -36,6 +36,7 @@ is interior, which is checked through the L1 polytope of the same points.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,7 +121,8 @@ class TwoContactGeometry:
         smallest = abs(along[0] - along[1]) if norm == "L1" else np.abs(along).min()
         return bool(smallest > _GAP_TOLERANCE * float(np.abs(c).max()))
 
-    def candidates(self, hull_1: SphereHull, hull_2: SphereHull, norm="L1") -> FaceNormals:
+    def candidates(self, hull_1: SphereHull, hull_2: SphereHull,
+                   norm: str = "L1") -> FaceNormals:
         """Every facet normal of the inner polytope (and a few other face normals)."""
         return FaceNormals(self, hull_1, hull_2, norm)
 
@@ -129,7 +131,8 @@ class TwoContactGeometry:
         U = y @ self.T.T + t[:, None] * self.u0[None, :]
         return U / np.linalg.norm(U, axis=1, keepdims=True)
 
-    def polytope_support(self, U: np.ndarray, points_1, points_2, norm="L1") -> np.ndarray:
+    def polytope_support(self, U: np.ndarray, points_1: np.ndarray, points_2: np.ndarray,
+                         norm: str = "L1") -> np.ndarray:
         """``h_Q(u)`` evaluated from the vertices, the independent check of the closed form."""
         first = U @ self.c[0] + ((U @ self.B[0]) @ points_1.T).max(axis=1)
         second = U @ self.c[1] + ((U @ self.B[1]) @ points_2.T).max(axis=1)
@@ -160,7 +163,8 @@ class FaceNormals:
         self.normals_1, self.normals_2 = n1, n2
         x1, x2 = n1 @ w1, n2 @ w2
         closures = ("equal",) if norm == "L1" else ("zero_1", "zero_2")
-        blocks, offsets = [], []
+        blocks: list = []
+        offsets: list = []
 
         # Facet i of conv(V_1) with facet j of conv(V_2): y = (s1 n1_i, s2 n2_j); w·y = 0
         # fixes (s1, s2) = (|x2_j|, |x1_i|) when x1_i·x2_j <= 0 (no such normal otherwise).
@@ -260,7 +264,7 @@ class FaceNormals:
             if len(mine):
                 yield kind, payload, mine, indices[mine] - self._starts[number]
 
-    def select(self, indices: np.ndarray):
+    def select(self, indices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(y (n, 6), t (n,), v_1 (n, 3), v_2 (n, 3))`` of the candidates ``indices``.
 
         ``v_i`` is the unit vector of the support point of ``E_i`` in that direction
@@ -304,7 +308,8 @@ class TwoFingerBounds:
     rounds: int
 
 
-def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
+def two_finger_bounds(geometry: TwoContactGeometry,
+                      support: Callable[[np.ndarray], np.ndarray], upper: float,
                       direction: np.ndarray, tol: float, max_iterations: int,
                       norm: str = "L1") -> TwoFingerBounds:
     """Refine the inner polytope until its inradius is within ``tol`` of ``upper``.
@@ -358,14 +363,14 @@ def two_finger_bounds(geometry: TwoContactGeometry, support, upper: float,
         if lower > 0 and upper <= lower * (1.0 + tol):
             converged = True
             break
-        new_1, new_2 = [], []
+        parts_1, parts_2 = [], []
         for candidates, order in refine:
             weak = order[candidates.offsets[order] < upper / (1.0 + tol)]
             first, second = _refinement_points(candidates, weak, hull_1, hull_2)
-            new_1.append(first)
-            new_2.append(second)
-        new_1 = _fresh(np.concatenate(new_1), hull_1)
-        new_2 = _fresh(np.concatenate(new_2), hull_2)
+            parts_1.append(first)
+            parts_2.append(second)
+        new_1 = _fresh(np.concatenate(parts_1), hull_1)
+        new_2 = _fresh(np.concatenate(parts_2), hull_2)
         if len(new_1) + len(new_2) == 0:
             break
         if len(new_1):

@@ -34,8 +34,11 @@ eccentricity itself.
 from __future__ import annotations
 
 import math
+import os
 import time
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -43,6 +46,12 @@ from ..quality import Contact, min_effort, wrench_ball
 from .rebuild import PlanFieldError, PlannedGrasp, grasp_from_plan
 from .scene import STANDARD_GRAVITY, SimSettings
 from .slip import hold_test, ramp_test
+
+if TYPE_CHECKING:
+    import trimesh
+
+    from ..planner import PlanResult
+    from ..surface import Surface
 
 __all__ = ["TESTS", "PlanFieldError", "SimulationReport", "SlipTest", "grasp_from_plan",
            "predictions", "run_tests", "simulate_plan"]
@@ -325,8 +334,8 @@ def _tests(test) -> tuple:
     return names
 
 
-def run_tests(grasp: PlannedGrasp, test="all", grip_force: float | None = None,
-              settings: SimSettings | None = None) -> list:
+def run_tests(grasp: PlannedGrasp, test: str | Iterable[str] = "all",
+              grip_force: float | None = None, settings: SimSettings | None = None) -> list:
     """Run the named tests on a rebuilt grasp; see :func:`simulate_plan`."""
     names = _tests(test)
     settings = settings or SimSettings()
@@ -348,9 +357,12 @@ def run_tests(grasp: PlannedGrasp, test="all", grip_force: float | None = None,
     return out
 
 
-def simulate_plan(plan, candidate: int, test="all", pieces: str = "mesh",
-                  grip_force: float | None = None, settings: SimSettings | None = None,
-                  mesh=None) -> SimulationReport:
+def simulate_plan(
+    plan: str | os.PathLike | dict | PlanResult, candidate: int,
+    test: str | Iterable[str] = "all", pieces: str = "mesh",
+    grip_force: float | None = None, settings: SimSettings | None = None,
+    mesh: Surface | trimesh.Trimesh | str | os.PathLike | None = None,
+) -> SimulationReport:
     """Rebuild a planned grasp in MuJoCo and run its slip tests.
 
     Parameters

@@ -86,7 +86,7 @@ def _candidate(data: dict, rank) -> dict:
     candidates = _field(data, "candidates")
     if not isinstance(candidates, list):
         raise PlanFieldError(f"plan: field 'candidates' must be a list, got {candidates!r}")
-    ranks = sorted(c.get("rank") for c in candidates
+    ranks = sorted(int(c["rank"]) for c in candidates
                    if isinstance(c, dict) and isinstance(c.get("rank"), int))
     for c in candidates:
         if isinstance(c, dict) and c.get("rank") == rank:
@@ -197,6 +197,9 @@ def grasp_from_candidate(candidate: Candidate, surface: Surface, gripper: Grippe
     probe_radius = float(np.clip(1.0 / max(float(np.max(curvatures)), 1e-9), 1e-3, 0.1))
     pads, contacts, notes, pieces_used = [], [], [], []
     for i, contact in enumerate(candidate.contacts, start=1):
+        if contact.en is None:
+            raise PlanFieldError(f"candidate {candidate.index}, contact {i}: no measured e_n")
+        en = float(contact.en)
         normal = np.asarray(contact.normal, dtype=float)
         normal = normal / np.linalg.norm(normal)
         point = np.asarray(contact.point, dtype=float)
@@ -213,9 +216,8 @@ def grasp_from_candidate(candidate: Candidate, surface: Surface, gripper: Grippe
         pieces_used.append(used)
         face = candidate.position + (touch - candidate.position @ closing) * closing
         pads.append(PadSpec(face, normal, across, g.pad_width, g.pad_height,
-                            g.pad_thickness, g.mu, float(contact.en), point, piece,
-                            probe_radius))
-        contacts.append(Contact(point, normal, g.mu, float(contact.en), "soft"))
+                            g.pad_thickness, g.mu, en, point, piece, probe_radius))
+        contacts.append(Contact(point, normal, g.mu, en, "soft"))
     gravity = np.asarray(settings.gravity, dtype=float)
     name = source if source is not None else surface.source
     scene = GraspScene(props.mass, props.center_of_mass,
@@ -296,7 +298,10 @@ def _check_same_object(record: PlanRecord, surface: Surface) -> None:
                              f"object.center_of_mass; the file has changed")
 
 
-def grasp_from_plan(plan, rank: int, pieces: str = "mesh", mesh=None) -> PlannedGrasp:
+def grasp_from_plan(
+    plan: str | os.PathLike | dict | PlanResult, rank: int, pieces: str = "mesh",
+    mesh: Surface | trimesh.Trimesh | str | os.PathLike | None = None,
+) -> PlannedGrasp:
     """Rebuild candidate ``rank`` of a plan as a :class:`GraspScene` (SI units).
 
     Parameters

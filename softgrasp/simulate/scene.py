@@ -25,11 +25,16 @@ tangent to the pad plane at the planned contact point ("probe").
 
 from __future__ import annotations
 
+import types
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..planner.settings import STANDARD_GRAVITY
+
+if TYPE_CHECKING:
+    import mujoco
 
 __all__ = ["CONTACT_PIECES", "STANDARD_GRAVITY", "GraspScene", "PadSpec", "SimSettings",
            "build_model"]
@@ -37,7 +42,7 @@ __all__ = ["CONTACT_PIECES", "STANDARD_GRAVITY", "GraspScene", "PadSpec", "SimSe
 CONTACT_PIECES = ("mesh", "probe")
 
 
-def import_mujoco():
+def import_mujoco() -> types.ModuleType:
     """The ``mujoco`` module, or an ImportError that says how to get it."""
     try:
         import mujoco
@@ -214,7 +219,7 @@ def pad_rotation(pad: PadSpec) -> np.ndarray:
     return np.column_stack([out, across, np.cross(out, across)])
 
 
-def build_model(scene: GraspScene, settings: SimSettings | None = None):
+def build_model(scene: GraspScene, settings: SimSettings | None = None) -> mujoco.MjModel:
     """Compile the scene into a ``mujoco.MjModel``.
 
     Bodies: ``object`` (free joint, body frame at the centre of mass, world-aligned),

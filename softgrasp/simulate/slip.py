@@ -15,9 +15,12 @@ All quantities SI: forces N, torques N·m.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .scene import STANDARD_GRAVITY, GraspScene, SimSettings, build_model, import_mujoco
 
@@ -87,7 +90,7 @@ class SlipRig:
         self.points = np.array([p.contact_point for p in scene.pads], dtype=float)
         self.normals = np.array([p.normal for p in scene.pads], dtype=float)
         self.edge = np.array([0.5 * min(p.width, p.height) for p in scene.pads])
-        self.data = None
+        self.data: Any = None  # mujoco.MjData, made by reset()
 
     # --- state ------------------------------------------------------------------------
     def reset(self, grip: float) -> None:
@@ -98,7 +101,7 @@ class SlipRig:
         self.data.ctrl[:] = grip
         self.run(self.settings.settle_time)
 
-    def run(self, duration: float, load=None) -> float:
+    def run(self, duration: float, load: Callable[[float], Any] | None = None) -> float:
         """Step for ``duration`` s; ``load(fraction)`` is called before each step. Returns
         the largest slip speed seen."""
         steps = max(1, int(round(duration / self.settings.timestep)))
@@ -114,7 +117,7 @@ class SlipRig:
         self.model.opt.gravity[:] = (fraction * STANDARD_GRAVITY
                                      * np.asarray(self.scene.gravity, dtype=float))
 
-    def apply_wrench(self, wrench) -> None:
+    def apply_wrench(self, wrench: ArrayLike) -> None:
         """External wrench on the object: force (N) at its centre of mass and torque (N·m)."""
         self.data.xfrc_applied[self.object_id] = np.asarray(wrench, dtype=float)
 
@@ -160,7 +163,7 @@ class SlipRig:
         return forces, counts
 
 
-def hold_test(scene: GraspScene, grip: float, wrench=None, gravity: bool = True,
+def hold_test(scene: GraspScene, grip: float, wrench: ArrayLike | None = None, gravity: bool = True,
               settings: SimSettings | None = None) -> HoldResult:
     """Squeeze with ``grip`` N per motor, switch gravity (and ``wrench``) on, and hold.
 
@@ -182,8 +185,9 @@ def hold_test(scene: GraspScene, grip: float, wrench=None, gravity: bool = True,
     return HoldResult(bool(fastest < s.slip_speed), fastest, forces)
 
 
-def ramp_test(scene: GraspScene, grip, load, start: float, stop: float, gravity: bool,
-              settings: SimSettings | None = None) -> RampResult:
+def ramp_test(scene: GraspScene, grip: float | Callable[[float], float],
+              load: Callable[[SlipRig, float], Any], start: float, stop: float,
+              gravity: bool, settings: SimSettings | None = None) -> RampResult:
     """Ramp a scalar load linearly from ``start`` to ``stop`` until the object slips.
 
     Parameters

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..units import quantity
 
@@ -109,12 +110,15 @@ class Collider(Protocol):
     """A surface's elements prepared for box queries, each with its region label."""
 
     element_name: str
-    labels: np.ndarray
+
+    @property
+    def labels(self) -> np.ndarray: ...
 
     @property
     def n_elements(self) -> int: ...
 
-    def elements_in_box(self, extents, transform, limit: int = ...) -> np.ndarray: ...
+    def elements_in_box(self, extents: ArrayLike, transform: ArrayLike,
+                        limit: int = ...) -> np.ndarray: ...
 
     def corners(self, indices: np.ndarray) -> np.ndarray: ...
 
@@ -125,17 +129,21 @@ class Surface(Protocol):
 
     Attributes
     ----------
-    units : str
-        The input's units; outputs report lengths in these.
-    source : str
-        File path, built-in name or ``"<points>"``.
     element_name : str
         How messages and tables name the elements (``"faces"``, ``"points"``).
     """
 
-    units: str
-    source: str
     element_name: str
+
+    @property
+    def units(self) -> str:
+        """The input's units; outputs report lengths in these."""
+        ...
+
+    @property
+    def source(self) -> str:
+        """File path, built-in name or ``"<points>"``."""
+        ...
 
     @property
     def scale(self) -> float:
@@ -198,7 +206,7 @@ class Surface(Protocol):
         """One console line: what was read and what loading did to it."""
         ...
 
-    def region_fields(self, elements: np.ndarray, segment) -> dict:
+    def region_fields(self, elements: np.ndarray, segment: Any) -> dict:
         """A region's element count (and coverage) under the JSON names of its kind."""
         ...
 

@@ -35,8 +35,11 @@ import math
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
+import trimesh
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from ..parameters import check_parameters, parameter
@@ -153,7 +156,7 @@ class CloudSurface:
     noise: float
     steps: tuple
     settings: CloudSettings
-    reconstruction: object = None
+    reconstruction: trimesh.Trimesh | None = None
     points_read: int = 0
     extra: dict = field(default_factory=dict)
 
@@ -174,7 +177,7 @@ class CloudSurface:
         return (NOISE_THRESHOLD_FACTOR * self.noise) ** 2
 
     @property
-    def contact_mesh(self):
+    def contact_mesh(self) -> trimesh.Trimesh | None:
         return self.reconstruction
 
     @property
@@ -207,7 +210,7 @@ class CloudSurface:
     def element_normals(self) -> np.ndarray:
         return self.normals
 
-    def collider(self, labels: np.ndarray):
+    def collider(self, labels: np.ndarray) -> PointCollider | MeshCollider:
         """The points themselves, or the reconstructed mesh with each face labelled as
         its nearest point."""
         if self.reconstruction is None:
@@ -225,8 +228,6 @@ class CloudSurface:
     def mass_properties(self, density: float) -> ObjectProperties:
         """The reconstruction's, or uniform density over the points' convex hull."""
         from dataclasses import replace
-
-        import trimesh
 
         if self.reconstruction is not None:
             return mesh_mass_properties(self.reconstruction, density)
@@ -260,7 +261,7 @@ class CloudSurface:
         return (f"{self.source}: {len(self.points)} of {self.points_read} points ({steps}); "
                 f"noise ~{self.noise / self.scale:.3g} {self.units}")
 
-    def region_fields(self, elements: np.ndarray, segment) -> dict:
+    def region_fields(self, elements: np.ndarray, segment: Any) -> dict:
         return {"face_count": None, "point_count": int(len(elements)),
                 "visible_fraction": segment_coverage(segment, self.points[elements])}
 
@@ -273,7 +274,7 @@ class CloudSurface:
 # --------------------------------------------------------------------------------------
 
 
-def read_cloud_file(path: str):
+def read_cloud_file(path: str) -> tuple[np.ndarray, np.ndarray | None]:
     """Points (and the file's normals, or None) of a cloud file, in its own units."""
     if not os.path.isfile(path):
         raise CloudError(f"{path}: no such file")
@@ -321,8 +322,8 @@ def _input_points(source, normals):
     return "<points>", np.asarray(source, dtype=np.float64), normals
 
 
-def load_cloud(source, units: str | None = None, settings: CloudSettings | None = None,
-               normals=None) -> CloudSurface:
+def load_cloud(source: Any, units: str | None = None, settings: CloudSettings | None = None,
+               normals: ArrayLike | None = None) -> CloudSurface:
     """Read, validate and clean a point cloud, and build its surface elements.
 
     Parameters
@@ -479,7 +480,7 @@ def _check_extent(name, points):
 # --------------------------------------------------------------------------------------
 
 
-def segment_coverage(segment, points: np.ndarray) -> float | None:
+def segment_coverage(segment: Any, points: np.ndarray) -> float | None:
     """Fraction of a graspable quadric's surface that the region's points cover.
 
     An ellipsoid's points are mapped to the unit sphere through its canonical frame and
@@ -517,7 +518,8 @@ def segment_coverage(segment, points: np.ndarray) -> float | None:
     return None
 
 
-def write_cloud(path, points, normals=None, colors=None) -> None:
+def write_cloud(path: str | os.PathLike, points: ArrayLike, normals: ArrayLike | None = None,
+                colors: ArrayLike | None = None) -> None:
     """Write points (and normals, RGB colours 0..1) to a PLY/PCD/XYZ/PTS file with open3d.
 
     Coordinates are written as given (convert to the output's units first).

@@ -28,13 +28,19 @@ quadratic fits (curvature does not bias it).
 from __future__ import annotations
 
 import math
+import types
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from .._kernels import tangent_cells
 from ..moments import monomial_gradients, monomials
 from .base import SurfaceError
+
+if TYPE_CHECKING:
+    import open3d
 
 __all__ = ["CloudError", "estimate_normals", "noise_estimate", "point_moments",
            "tangent_voronoi_cells"]
@@ -55,7 +61,7 @@ class CloudError(SurfaceError):
     """A point cloud that cannot be used, with the source and the reason in the message."""
 
 
-def open3d_quiet():
+def open3d_quiet() -> types.ModuleType:
     """open3d, with its console messages limited to errors."""
     import open3d as o3d
 
@@ -63,7 +69,7 @@ def open3d_quiet():
     return o3d
 
 
-def estimate_normals(cloud, tree: cKDTree, k: int) -> np.ndarray:
+def estimate_normals(cloud: open3d.geometry.PointCloud, tree: cKDTree, k: int) -> np.ndarray:
     o3d = open3d_quiet()
     points = np.asarray(cloud.points)
     k = min(k, len(points) - 1)
@@ -92,7 +98,7 @@ def estimate_normals(cloud, tree: cKDTree, k: int) -> np.ndarray:
     return normals
 
 
-def noise_estimate(points, tree: cKDTree, normals, k: int) -> float:
+def noise_estimate(points: np.ndarray, tree: cKDTree, normals: np.ndarray, k: int) -> float:
     """Standard deviation about the surface, from local quadratic fits (metres)."""
     if k < 8:
         return 0.0
@@ -123,7 +129,9 @@ def noise_estimate(points, tree: cKDTree, normals, k: int) -> float:
 
 
 
-def tangent_voronoi_cells(points, normals, tree: cKDTree | None = None, k: int = 16):
+def tangent_voronoi_cells(
+    points: ArrayLike, normals: ArrayLike, tree: cKDTree | None = None, k: int = 16
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Tangent-plane Voronoi cells: area, perimeter and natural-neighbour borders.
 
     Each cell is cut from a disc of radius 0.6 times the distance to the ``k``-th
@@ -207,7 +215,10 @@ def _largest_angular_gap(points, normals, neighbors, chunk: int = 50000):
 
 
 
-def point_moments(points, normals, area, quadrature: str = "disc", chunk: int = 20000):
+def point_moments(
+    points: ArrayLike, normals: ArrayLike, area: ArrayLike, quadrature: str = "disc",
+    chunk: int = 20000,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Moments of each point's surface element about the point itself.
 
     Parameters

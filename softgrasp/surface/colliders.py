@@ -7,7 +7,13 @@ is written once for meshes and clouds.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+from numpy.typing import ArrayLike
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["MAX_CONTACTS", "MeshCollider", "PointCollider"]
 
@@ -38,7 +44,7 @@ class MeshCollider:
 
     element_name = "faces"
 
-    def __init__(self, mesh, labels=None):
+    def __init__(self, mesh: trimesh.Trimesh, labels: ArrayLike | None = None):
         fcl = _fcl()
         self.vertices = np.asarray(mesh.vertices, dtype=np.float64)
         self.faces = np.asarray(mesh.faces, dtype=np.int64)
@@ -58,7 +64,8 @@ class MeshCollider:
         """(n, 3, 3) corners of the faces ``indices``, m."""
         return self.vertices[self.faces[indices]]
 
-    def elements_in_box(self, extents, transform, limit: int = MAX_CONTACTS) -> np.ndarray:
+    def elements_in_box(self, extents: ArrayLike, transform: ArrayLike,
+                        limit: int = MAX_CONTACTS) -> np.ndarray:
         """Sorted indices of the faces that overlap a box.
 
         Parameters
@@ -94,7 +101,7 @@ class PointCollider:
 
     element_name = "points"
 
-    def __init__(self, points, labels=None):
+    def __init__(self, points: ArrayLike, labels: ArrayLike | None = None):
         from scipy.spatial import cKDTree
 
         self.points = np.asarray(points, dtype=np.float64)
@@ -110,7 +117,8 @@ class PointCollider:
         """(n, 1, 3): each point is its own corner, m."""
         return self.points[indices][:, None, :]
 
-    def elements_in_box(self, extents, transform, limit: int = MAX_CONTACTS) -> np.ndarray:
+    def elements_in_box(self, extents: ArrayLike, transform: ArrayLike,
+                        limit: int = MAX_CONTACTS) -> np.ndarray:
         """Sorted indices of the points inside a box (arguments as
         :meth:`MeshCollider.elements_in_box`)."""
         extents = np.asarray(extents, dtype=float)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import numpy as np
 
@@ -30,7 +31,7 @@ def _ply_face_count(path: str) -> int:
     return 0
 
 
-def is_cloud_file(path) -> bool:
+def is_cloud_file(path: str | os.PathLike) -> bool:
     """Whether ``path`` names a point-cloud file (a PLY only when it declares no faces)."""
     path = os.fspath(path)
     suffix = os.path.splitext(path)[1].lower()
@@ -41,7 +42,7 @@ def is_cloud_file(path) -> bool:
     return False
 
 
-def load_surface(source, units: str | None = None,
+def load_surface(source: Any, units: str | None = None,
                  cloud_settings: CloudSettings | None = None) -> Surface:
     """The surface of any input, loaded once.
 

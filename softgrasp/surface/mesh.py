@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import trimesh
@@ -123,7 +124,7 @@ class MeshSurface:
                 f"vertices merged, {self.dropped_degenerate} degenerate and "
                 f"{self.dropped_duplicate} duplicate faces dropped)")
 
-    def region_fields(self, elements: np.ndarray, segment) -> dict:
+    def region_fields(self, elements: np.ndarray, segment: Any) -> dict:
         return {"face_count": int(len(elements))}
 
     def write_colored(self, path: str, colors: np.ndarray) -> None:
@@ -149,7 +150,7 @@ def mesh_mass_properties(mesh: trimesh.Trimesh, density: float) -> ObjectPropert
     return ObjectProperties(center, source, volume, density * volume, density, scale)
 
 
-def dual_edges(mesh: trimesh.Trimesh):
+def dual_edges(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pairs of faces sharing an edge, with the shared edge's length.
 
     Every pair of faces on an edge is connected, so non-manifold edges (three or more
@@ -191,7 +192,7 @@ def mesh_graph(mesh: trimesh.Trimesh) -> SurfaceGraph:
                         fb.astype(np.int64), elen / scale, origin, scale)
 
 
-def load_mesh(source, units: str | None = None) -> MeshSurface:
+def load_mesh(source: str | os.PathLike | trimesh.Trimesh, units: str | None = None) -> MeshSurface:
     """Load a mesh from a file, a built-in object name, or a ``trimesh.Trimesh``.
 
     Parameters
@@ -300,7 +301,7 @@ def _read_file(path: str):
             f"{path}: unsupported file type {suffix!r}; expected one of {list(MESH_SUFFIXES)}"
         )
     try:
-        loaded = trimesh.load(path, process=False)
+        loaded: Any = trimesh.load(path, process=False)
     except Exception as exc:  # trimesh raises many kinds; the user needs the file and reason
         reason = f"{type(exc).__name__}: {exc}"
         raise MeshError(f"{path}: could not be read as a mesh ({reason})") from None

@@ -2,17 +2,23 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 from scipy.spatial import cKDTree
 
 from .cloud_elements import CloudError, open3d_quiet
+
+if TYPE_CHECKING:
+    import trimesh
 
 __all__ = ["RECONSTRUCTIONS", "reconstruct_mesh"]
 
 RECONSTRUCTIONS = ("none", "poisson", "ball_pivoting")
 
 
-def reconstruct_mesh(cloud, method: str = "poisson", depth: int = 8):
+def reconstruct_mesh(cloud: Any, method: str = "poisson",
+                     depth: int = 8) -> tuple[trimesh.Trimesh, dict]:
     """A triangle mesh through the cloud (open3d), in metres with outward normals.
 
     ``"poisson"``: screened Poisson at octree ``depth``; vertices of the lowest 5 % of

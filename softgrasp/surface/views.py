@@ -15,9 +15,12 @@ converts its options from the input's units.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._validation import positive_finite_float
 from ..units import unit_scale
@@ -75,12 +78,12 @@ class PartialView:
         return load_cloud(self.points / self.scale, self.units, settings,
                           normals=self.normals if with_normals else None)
 
-    def save(self, path, with_normals: bool = False) -> None:
+    def save(self, path: str | os.PathLike, with_normals: bool = False) -> None:
         """Write the noisy points in the input's units (PLY, PCD, XYZ or PTS by suffix)."""
         write_cloud(path, self.points / self.scale, self.normals if with_normals else None)
 
 
-def camera_position(center, distance: float, azimuth_deg: float,
+def camera_position(center: ArrayLike, distance: float, azimuth_deg: float,
                     elevation_deg: float) -> np.ndarray:
     """A camera ``distance`` from ``center``, at an azimuth about +z (from +x toward +y)
     and an elevation above the xy-plane (degrees)."""
@@ -91,9 +94,9 @@ def camera_position(center, distance: float, azimuth_deg: float,
 
 
 def render_view(
-    source,
-    camera=None,
-    target=None,
+    source: Any,
+    camera: ArrayLike | None = None,
+    target: ArrayLike | None = None,
     units: str | None = None,
     *,
     azimuth: float = 30.0,
@@ -198,12 +201,13 @@ def _first_hits(mesh, camera: np.ndarray, directions: np.ndarray):
     """Distance along each ray to the first face it hits (inf: none), and that face."""
     import open3d as o3d
 
+    o3d_any: Any = o3d
     # Ray origins are relative to the camera so that float32 keeps its digits near 0.
-    scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor((mesh.vertices - camera).astype(np.float32)),
-                        o3d.core.Tensor(mesh.faces.astype(np.uint32)))
+    scene = o3d_any.t.geometry.RaycastingScene()
+    scene.add_triangles(o3d_any.core.Tensor((mesh.vertices - camera).astype(np.float32)),
+                        o3d_any.core.Tensor(mesh.faces.astype(np.uint32)))
     rays = np.hstack([np.zeros_like(directions), directions]).astype(np.float32)
-    hit = scene.cast_rays(o3d.core.Tensor(rays))
+    hit = scene.cast_rays(o3d_any.core.Tensor(rays))
     return (hit["t_hit"].numpy().astype(np.float64),
             hit["primitive_ids"].numpy().astype(np.int64))
 

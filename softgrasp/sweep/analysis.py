@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import csv
 import math
+import os
+from collections.abc import Iterable
 
 import numpy as np
 
 __all__ = ["groups", "read_table"]
 
 
-def read_table(path) -> dict:
+def read_table(path: str | os.PathLike) -> dict:
     """A sweep CSV (``results.csv``, ``points.csv``, ...) as ``{column: (n,) array}``.
 
     A column whose every non-empty cell parses as a number is a float array (empty cells
@@ -37,12 +39,12 @@ def read_table(path) -> dict:
     return table
 
 
-def groups(table: dict, keys) -> list:
+def groups(table: dict, keys: Iterable[str]) -> list:
     """``[(values of keys, row indices)]`` for every distinct combination, in the order
     the combinations first appear."""
     keys = list(keys)
     n = len(next(iter(table.values()))) if table else 0
-    found = {}
+    found: dict = {}
     for i in range(n):
         found.setdefault(tuple(table[k][i] for k in keys), []).append(i)
     return [(key, np.array(rows)) for key, rows in found.items()]

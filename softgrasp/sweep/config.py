@@ -160,7 +160,7 @@ class SweepConfig:
             len(v) for v in self.grid.values())
 
 
-def load_config(path) -> SweepConfig:
+def load_config(path: str | os.PathLike) -> SweepConfig:
     """Read and validate a sweep config TOML file (see the module docstring).
 
     Raises
@@ -258,7 +258,7 @@ def _parameter_table(data, key, source, lists: bool) -> dict:
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: [{key}] must be a table of \"dotted.name\" = value, "
                           f"got {table!r}")
-    out = {}
+    out: dict = {}
     for name, value in table.items():
         if isinstance(value, dict):  # [grid] gripper.mu = [...] unquoted parses as nested
             raise ConfigError(f"{source}: [{key}] {name!r} is a table; quote dotted names: "
@@ -320,7 +320,7 @@ def _base_values(gripper_file, units, scale, base_dir, source) -> dict:
             raise ConfigError(f"{source}: 'gripper': {exc}") from None
     defaults = {"object": ObjectSettings(), "decomposition": DecompositionSettings(),
                 "gripper": gripper, "contact": PlanSettings(), "planner": PlanSettings()}
-    values = {}
+    values: dict = {}
     for name, p in PARAMETERS.items():
         si = getattr(defaults[p.namespace], p.field)
         if si is None:
@@ -367,7 +367,7 @@ def point_key(spec: ObjectSpec, units: str, seed: int, values: dict) -> str:
 def expand_points(config: SweepConfig) -> list:
     """The sweep's points in order: objects outermost, then [[points]], then the grid
     (its keys in the order given, the last varying fastest)."""
-    tasks = []
+    tasks: list = []
     combos = [values for values, _ in _combinations(config)]
     for spec in config.objects:
         for values in combos:

@@ -16,16 +16,21 @@ import importlib.util
 import logging
 import os
 import sys
+from collections.abc import Generator, Sequence
+from typing import TYPE_CHECKING
 
 from .point import run_point
+
+if TYPE_CHECKING:
+    from .config import PointTask
 
 __all__ = ["EXECUTORS", "execute"]
 
 EXECUTORS = ("serial", "process", "dask")
 
 
-def execute(tasks, executor: str = "serial", workers: int | None = None,
-            scheduler: str | None = None):
+def execute(tasks: Sequence[PointTask], executor: str = "serial", workers: int | None = None,
+            scheduler: str | None = None) -> Generator[dict, None, None]:
     """Yield the result of every task (see the module docstring).
 
     Parameters
@@ -113,7 +118,7 @@ def _process(tasks, workers: int):
 
     queue = list(reversed(tasks))
     pool = _spawn_pool(workers)
-    running = {}
+    running: dict = {}
     try:
         while queue or running:
             while queue and len(running) < workers:

@@ -69,7 +69,7 @@ def _package_path(path: str) -> str | None:
     return os.path.join(list(spec.submodule_search_locations)[0], rest)
 
 
-def resolve_objects(data, base_dir, source) -> tuple:
+def resolve_objects(data: dict, base_dir: str, source: str) -> tuple:
     objects = data.get("objects")
     if objects is None:
         raise ConfigError(f"{source}: 'objects' is missing; list built-in names, mesh or "

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import difflib
 import math
+from collections.abc import Collection
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -69,7 +71,7 @@ class Parameter:
         """SI value per config value."""
         return {"length": metres_per_unit, "area": metres_per_unit ** 2}.get(self.unit, 1.0)
 
-    def check(self, value, where: str):
+    def check(self, value: Any, where: str) -> int | float | tuple[float, ...]:
         """The value as a float / int / tuple, or ConfigError naming ``where``."""
         if self.kind == "vector":
             if (not isinstance(value, list) or len(value) != 3
@@ -142,7 +144,9 @@ PLANNER_FIELDS = {f.name: f"{c.sweep}.{f.name}" for f, c in declared_parameters(
 """PlanSettings field -> dotted name."""
 
 
-def stage_inputs(values: dict, metres_per_unit: float):
+def stage_inputs(
+    values: dict, metres_per_unit: float
+) -> tuple[Gripper, PlanSettings, DecompositionSettings, ObjectSettings]:
     """The stage inputs of one point from its parameter values (config units), in SI.
 
     Returns
@@ -174,7 +178,7 @@ def stage_inputs(values: dict, metres_per_unit: float):
             ObjectSettings(**fields_of("object")))
 
 
-def suggest(name: str, choices) -> str:
+def suggest(name: str, choices: Collection[str]) -> str:
     close = []
     if "." in name:  # the right field in another namespace?
         tail = name.split(".", 1)[1]

@@ -21,6 +21,7 @@ import dataclasses
 import time
 import traceback
 from collections import OrderedDict
+from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -53,7 +54,8 @@ def load_object(task: PointTask) -> Surface:
         built = builtin_object(spec.name, task.values.get("object.faces"))
         loaded = load_mesh(built, built.metadata.get("units", "mm"))
         return dataclasses.replace(loaded, units=task.units, source=spec.name)
-    return dataclasses.replace(load_surface(spec.path, task.units), source=spec.name)
+    surface: Any = load_surface(spec.path, task.units)  # a dataclass, whichever kind
+    return dataclasses.replace(surface, source=spec.name)
 
 
 def _with_noise(surface: Surface, noise_m: float, task: PointTask) -> Surface:

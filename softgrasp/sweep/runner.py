@@ -59,7 +59,8 @@ class SweepSummary:
     seconds: float
 
 
-def run_sweep(config, out, executor: str = "serial", workers: int | None = None,
+def run_sweep(config: SweepConfig | str | os.PathLike, out: str | os.PathLike,
+              executor: str = "serial", workers: int | None = None,
               scheduler: str | None = None, progress: bool = True,
               retry_failed: bool = False, force: bool = False) -> SweepSummary:
     """Run every point of a sweep config and write the tables to ``out``.
@@ -101,7 +102,7 @@ def run_sweep(config, out, executor: str = "serial", workers: int | None = None,
     results.close()
     store = SweepStore(out, force=force)
     stored = store.status()
-    unique = {}
+    unique: dict = {}
     for task in tasks:
         unique.setdefault(task.point_id, task)
     todo = [t for t in unique.values() if t.point_id not in stored
@@ -110,7 +111,7 @@ def run_sweep(config, out, executor: str = "serial", workers: int | None = None,
 
     started = time.time()
     runs = list((store.previous or {}).get("runs", []))
-    run = {"started": _timestamp(started), "executor": executor,
+    run: dict = {"started": _timestamp(started), "executor": executor,
            "workers": workers or os.cpu_count(), "scheduler": scheduler,
            "points": len(unique), "skipped": skipped, "to_run": len(todo)}
     manifest = _manifest(config, runs + [dict(run, state="running")])

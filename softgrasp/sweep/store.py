@@ -31,8 +31,10 @@ from __future__ import annotations
 import csv
 import json
 import os
+from collections.abc import Callable, Sequence
+from typing import IO, Any
 
-from .config import PARAMETERS
+from .config import PARAMETERS, PointTask
 
 __all__ = ["OWN_FILES", "SweepStore", "atomic_write", "format_value"]
 
@@ -41,11 +43,11 @@ TOOL = "softgrasp sweep"
 _DONE, _FAILED = ".json", ".failed.json"
 
 
-def atomic_write(path: str, write, text: bool = True) -> None:
+def atomic_write(path: str, write: Callable[[IO[Any]], object], text: bool = True) -> None:
     """Call ``write(fh)`` on a temporary file, fsync it and rename it to ``path``."""
     tmp = f"{path}.tmp-{os.getpid()}"
-    with open(tmp, "w" if text else "wb", **({"newline": "", "encoding": "utf-8"}
-                                             if text else {})) as fh:
+    options: dict = {"newline": "", "encoding": "utf-8"} if text else {}
+    with open(tmp, "w" if text else "wb", **options) as fh:
         write(fh)
         fh.flush()
         os.fsync(fh.fileno())
@@ -66,7 +68,7 @@ def _fsync_dir(path: str) -> None:
         os.close(fd)
 
 
-def format_value(value) -> str:
+def format_value(value: Any) -> str:
     """A CSV cell: floats round-trip exactly (repr), None is empty."""
     if value is None:
         return ""
@@ -93,7 +95,7 @@ class SweepStore:
         ``out`` is a file, or holds files of the sweep's names that it did not write.
     """
 
-    def __init__(self, out, force: bool = False):
+    def __init__(self, out: str | os.PathLike, force: bool = False):
         self.out = os.fspath(out)
         if os.path.exists(self.out) and not os.path.isdir(self.out):
             raise ValueError(f"--out: {self.out} is a file, not a folder")
@@ -133,7 +135,7 @@ class SweepStore:
 
     def status(self) -> dict:
         """point_id -> ``"done"`` or ``"failed"`` for every part on disk."""
-        out = {}
+        out: dict = {}
         for name in os.listdir(self.parts):
             if name.endswith(_FAILED):
                 out.setdefault(name[: -len(_FAILED)], "failed")
@@ -158,7 +160,7 @@ class SweepStore:
         return None
 
     # -- tables -----------------------------------------------------------------------
-    def merge(self, tasks) -> dict:
+    def merge(self, tasks: Sequence[PointTask]) -> dict:
         """Rebuild results.csv, points.csv and failures.csv from the parts of ``tasks``.
 
         Returns the number of rows written per table.
@@ -236,5 +238,8 @@ class SweepStore:
 
     def write_manifest(self, manifest: dict) -> None:
         manifest = {"tool": TOOL, **manifest}
-        atomic_write(self.manifest_path,
-                     lambda fh: (json.dump(manifest, fh, indent=2), fh.write("\n")))
+        def write(fh) -> None:
+            json.dump(manifest, fh, indent=2)
+            fh.write("\n")
+
+        atomic_write(self.manifest_path, write)
