@@ -32,7 +32,7 @@ import time
 import numpy as np
 
 from softgrasp.gripper import DEFAULT_GRIPPER
-from softgrasp.planner import plan
+from softgrasp.planner import PlanSettings, plan
 from softgrasp.shapes import GRASPABLE_TYPES
 from softgrasp.simulate import SimSettings, grasp_from_candidate, run_tests
 
@@ -70,7 +70,7 @@ start = time.perf_counter()
 for name in OBJECTS:
     t0 = time.perf_counter()
     first = plan(name, gripper=GRIPPER, targets=[], threshold=THRESHOLDS.get(name))
-    result = plan(first.segmentation, gripper=GRIPPER,
+    result = plan(first.segmentation, gripper=GRIPPER, settings=PlanSettings(support="none"),
                   targets=targets_of(name, first.segmentation))
     planned = time.perf_counter() - t0
     ranked = result.ranked[: args.limit] if args.limit else result.ranked

@@ -20,6 +20,10 @@ bottle's 90 mm body, and its 60 mm fingers do not reach that body's equator, so 
 reproduction widens the opening to 100 mm and lengthens the fingers to 80 mm (palm 130 mm);
 everything else is the default (22 x 38 mm pads, 2 mm press depth, mu 0.5).
 
+Support: the paper plans on objects in free space, so this script plans with
+``support="none"`` (``softgrasp plan --support none``): no table under the objects, grasps
+from below allowed.
+
 Run: .venv/bin/python paper_repro/fig10_results.py
 """
 
@@ -34,11 +38,12 @@ import numpy as np
 from softgrasp.compare import distinct_grasps, kendall_tau
 from softgrasp.gripper import DEFAULT_GRIPPER
 from softgrasp.plan_figures import plot_candidates
-from softgrasp.planner import plan
+from softgrasp.planner import PlanSettings, plan
 from softgrasp.shapes import GRASPABLE_TYPES
 
 FIGURES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "figures")
 GRIPPER = DEFAULT_GRIPPER.replace(max_opening=0.100, finger_length=0.080, palm_width=0.130)
+PAPER = PlanSettings(support="none")  # the paper's objects float in free space
 MM = 1000.0
 
 # --- 1. Which duck -----------------------------------------------------------------------
@@ -75,7 +80,7 @@ for name in OBJECTS:
         targets = largest_ellipsoids(seg, 1)
     else:
         targets = graspable(seg)
-    plans[name] = plan(seg, gripper=GRIPPER, targets=targets)
+    plans[name] = plan(seg, gripper=GRIPPER, targets=targets, settings=PAPER)
     print(f"{name}: targets {targets}: {plans[name].message}")
 
 

@@ -75,6 +75,20 @@ def _load_input(args):
     return load_surface(args.input, args.units, settings)
 
 
+def _support(text: str, metres_per_unit: float) -> str | tuple:
+    """``--support``: a mode, or four numbers (d in the input's units) as SI."""
+    if text in ("auto", "none"):
+        return text
+    try:
+        values = [float(v) for v in text.replace(",", " ").split()]
+    except ValueError:
+        values = []
+    if len(values) != 4:
+        raise ValueError(f"--support: expected auto, none or four numbers 'nx ny nz d', "
+                         f"got {text!r}")
+    return (*values[:3], values[3] * metres_per_unit)
+
+
 def _area(value, surface):
     """A command-line area (input units²) in m², or None."""
     return None if value is None else value * surface.scale**2
@@ -173,6 +187,14 @@ def add_plan(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "squared (as for decompose)")
     p.add_argument("--density", type=float, default=1000.0,
                    help="object density in kg/m^3 for the weight to hold (default: water)")
+    p.add_argument("--gravity", type=float, nargs=3, default=(0.0, 0.0, -1.0),
+                   metavar=("X", "Y", "Z"),
+                   help="direction of gravity in the object's frame (default: 0 0 -1)")
+    p.add_argument("--support", default="auto", metavar="auto|none|'NX NY NZ D'",
+                   help="the table the object rests on, which no gripper body may pass "
+                   "below: 'auto' (default: the plane under the object's lowest point along "
+                   "gravity), 'none' (the paper's setting), or the plane nx x + ny y + nz z + "
+                   "d = 0 with n pointing up and d in the input's units")
     p.add_argument("--top", type=int, default=5, metavar="K",
                    help="print the K best grasps and draw the best min(K, 3) in --figure "
                    "(the JSON always lists every candidate; default 5)")
@@ -197,9 +219,11 @@ def run_plan(args: argparse.Namespace) -> int:
     surface = _load_input(args)
     gripper = load_gripper(args.gripper, surface.units) if args.gripper else DEFAULT_GRIPPER
     depth = None if args.depth is None else args.depth * surface.scale
+    settings = PlanSettings(density=args.density, gravity=args.gravity,
+                            support=_support(args.support, surface.scale))
     result = plan(surface, gripper=gripper, mu=args.mu, depth=depth,
-                  threshold=_area(args.threshold, surface),
-                  settings=PlanSettings(density=args.density), progress=not args.quiet)
+                  threshold=_area(args.threshold, surface), settings=settings,
+                  progress=not args.quiet)
     data = plan_to_dict(result)
     if args.json:
         write_json(data, args.json, overwrite=args.force)

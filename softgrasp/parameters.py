@@ -22,7 +22,7 @@ import numpy as np
 
 __all__ = ["Constraint", "check_parameters", "declared_parameters", "parameter"]
 
-KINDS = ("float", "int", "vector", "choice", "bool")
+KINDS = ("float", "int", "vector", "choice", "bool", "plane")
 
 
 @dataclass(frozen=True)
@@ -31,8 +31,10 @@ class Constraint:
 
     Attributes
     ----------
-    kind : {'float', 'int', 'vector', 'choice', 'bool'}
-        ``"vector"`` is three numbers forming a unit vector.
+    kind : {'float', 'int', 'vector', 'choice', 'bool', 'plane'}
+        ``"vector"`` is three numbers forming a unit vector; ``"plane"`` is one of the
+        ``choices`` or four numbers ``(nx, ny, nz, d)`` of the plane ``n·x + d = 0``
+        (normalised so that ``n`` is a unit vector).
     unit : str
         Quantity kind (see :mod:`softgrasp.units`): ``"length"``, ``"area"``, ``"1"``,
         ``"kg/m^3"``, ...; the value is SI.
@@ -64,6 +66,8 @@ class Constraint:
             return f"one of {list(self.choices)}"
         if self.kind == "vector":
             return "three numbers forming a unit vector"
+        if self.kind == "plane":
+            return f"one of {list(self.choices)} or four numbers nx ny nz d"
         noun = "an integer" if self.kind == "int" else "a number"
         if self.minimum is None:
             return noun
@@ -76,7 +80,7 @@ class Constraint:
         if value is None and self.optional:
             return None
         check = {"float": self._float, "int": self._int, "vector": self._vector,
-                 "choice": self._choice, "bool": self._bool}[self.kind]
+                 "choice": self._choice, "bool": self._bool, "plane": self._plane}[self.kind]
         return check(name, value, error)
 
     def _bounded(self, name, number, value, error):
@@ -114,6 +118,18 @@ class Constraint:
             raise error(f"{name}: unknown value {value!r}; expected one of "
                         f"{list(self.choices)}")
         return value
+
+    def _plane(self, name, value, error):
+        if isinstance(value, str):
+            return self._choice(name, value, error)
+        try:
+            plane = np.array(value, dtype=float).reshape(4)
+        except (TypeError, ValueError):
+            raise error(f"{name}: must be {self.describe_bound()}, got {value!r}") from None
+        norm = float(np.linalg.norm(plane[:3]))
+        if not (np.isfinite(plane).all() and norm > 0):
+            raise error(f"{name}: must be {self.describe_bound()}, got {value!r}")
+        return tuple(float(v) for v in plane / norm)
 
     def _bool(self, name, value, error):
         if not isinstance(value, bool | np.bool_):

@@ -92,6 +92,8 @@ def plan_to_dict(result: PlanResult) -> dict:
             "seam_tolerance": plain_number(seam * (1.0 / s)),
             "contact_normal": "pad normal, pointing into the object",
         },
+        "gravity": [plain_number(v) for v in settings.gravity],
+        "support": _support(result),
         "threshold": segments["threshold"],
         "segments": segments["segments"],
         "targets": list(result.targets),
@@ -101,6 +103,17 @@ def plan_to_dict(result: PlanResult) -> dict:
         "candidates": [to_plain(c, s) for c in result.candidates],
         "timings_s": {key: round(v, 4) for key, v in result.timings.items()},
     }
+
+
+def _support(result: PlanResult) -> dict:
+    """The support plane as planned: how it was chosen and ``[nx, ny, nz, d]`` (``d`` in
+    the input's units, ``n`` pointing away from the support), null without one."""
+    mode = result.settings.support if isinstance(result.settings.support, str) else "plane"
+    plane = result.support
+    if plane is None:
+        return {"mode": mode, "plane": None}
+    return {"mode": mode, "plane": [*(plain_number(v) for v in plane[:3]),
+                                    plain_number(plane[3] * (1.0 / result.surface.scale))]}
 
 
 @dataclass(frozen=True)

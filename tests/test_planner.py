@@ -19,6 +19,7 @@ from softgrasp.segmentation import decompose
 from softgrasp.surface import load_mesh
 
 SEMI_MM = (25.0, 18.0, 14.0)  # x, y, z
+FLOATING = PlanSettings(support="none")  # no table under the synthetic objects
 
 
 def ellipsoid_mm(semi=SEMI_MM, subdivisions=3, rotation=None, offset=(0.0, 0.0, 0.0)):
@@ -36,7 +37,7 @@ def ellipsoid_segmentation():
 
 @pytest.fixture(scope="module")
 def ellipsoid_plan(ellipsoid_segmentation):
-    return plan(ellipsoid_segmentation)
+    return plan(ellipsoid_segmentation, settings=FLOATING)
 
 
 def test_an_unobstructed_ellipsoid_gives_24_ranked_grasps(ellipsoid_plan):
@@ -79,7 +80,7 @@ def test_contacts_match_the_closed_form_on_the_quadric(ellipsoid_plan):
 
 def test_too_wide_and_too_sharp_come_from_the_gripper(ellipsoid_segmentation):
     narrow = DEFAULT_GRIPPER.replace(max_opening=0.040)
-    result = plan(ellipsoid_segmentation, gripper=narrow)
+    result = plan(ellipsoid_segmentation, gripper=narrow, settings=FLOATING)
     for c in result.candidates:
         wide = c.posture.opening > 0.040
         assert (c.status == "too_wide") == wide
@@ -87,7 +88,7 @@ def test_too_wide_and_too_sharp_come_from_the_gripper(ellipsoid_segmentation):
     # min_contact_radius 20 mm: the tips of the 25 mm axis (radii 18²/25 and 14²/25 mm)
     # and the ends of the 18 mm axis along z (14²/18 = 10.9 mm) are too sharp.
     blunt = DEFAULT_GRIPPER.replace(min_contact_radius=0.020)
-    result = plan(ellipsoid_segmentation, gripper=blunt)
+    result = plan(ellipsoid_segmentation, gripper=blunt, settings=FLOATING)
     for c in result.candidates:
         sharp = float(np.max(c.posture.curvatures)) > 1 / 0.020
         assert (c.status == "too_sharp") == sharp
@@ -100,7 +101,7 @@ def test_collision_with_another_body_above_the_target():
     obstacle.apply_translation([0.0, 0.0, 50.0])
     segmentation = decompose(trimesh.util.concatenate([target, obstacle]), units="mm")
     target_id = next(s.id for s in segmentation.segments if abs(s.center[2]) < 0.005)
-    result = plan(segmentation, targets=[target_id])
+    result = plan(segmentation, targets=[target_id], settings=FLOATING)
     assert len(result.candidates) == 24
     for c in result.candidates:
         from_above = c.approach[2] < -0.9  # the palm ends up above, around the obstacle
@@ -142,7 +143,7 @@ def test_ranking_is_invariant_under_a_rigid_motion(ellipsoid_plan):
     rotation = Rotation.from_euler("xyz", [37, -64, 121], degrees=True).as_matrix()
     offset = np.array([310.0, -150.0, 75.0])  # mm
     moved = ellipsoid_mm(rotation=rotation, offset=offset)
-    settings = PlanSettings(gravity=rotation @ np.array([0.0, 0.0, -1.0]))
+    settings = PlanSettings(gravity=rotation @ np.array([0.0, 0.0, -1.0]), support="none")
     result = plan(moved, units="mm", settings=settings)
     original = ellipsoid_plan.candidates
     assert len(result.candidates) == len(original) == 24
@@ -206,7 +207,7 @@ def test_plan_json_fields_units_and_values(ellipsoid_plan):
 
 def test_early_statuses_still_report_two_planned_contacts(ellipsoid_segmentation):
     narrow = DEFAULT_GRIPPER.replace(max_opening=0.030)
-    data = plan_to_dict(plan(ellipsoid_segmentation, gripper=narrow))
+    data = plan_to_dict(plan(ellipsoid_segmentation, gripper=narrow, settings=FLOATING))
     wide = [c for c in data["candidates"] if c["status"] == "too_wide"]
     assert wide
     for c in wide:

@@ -40,7 +40,7 @@ def test_options_reach_the_plan(tmp_path):
     mesh.export(path)
     out = tmp_path / "ball.json"
     assert main(["plan", str(path), "--units", "mm", "--mu", "0.8", "--depth", "1.5",
-                 "--density", "500", "--json", str(out), "--quiet"]) == 0
+                 "--density", "500", "--support", "none", "--json", str(out), "--quiet"]) == 0
     data = json.loads(out.read_text())
     assert data["gripper"]["mu"] == pytest.approx(0.8)
     assert data["gripper"]["press_depth"] == pytest.approx(1.5)

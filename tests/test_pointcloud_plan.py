@@ -10,11 +10,12 @@ import trimesh
 
 from softgrasp.cli import main
 from softgrasp.plan_json import plan_to_dict
-from softgrasp.planner import plan
+from softgrasp.planner import PlanSettings, plan
 from softgrasp.surface import CloudSettings, PointCollider, load_cloud, write_cloud
 from softgrasp.surface.views import render_view
 
 SEMI_MM = (25.0, 18.0, 14.0)
+FLOATING = PlanSettings(support="none")  # no table under the synthetic objects
 
 
 def ellipsoid(semi=SEMI_MM):
@@ -29,7 +30,7 @@ def samples(mesh, n, seed, noise=0.05):
 
 @pytest.fixture(scope="module")
 def cloud_plan():
-    return plan(load_cloud(samples(ellipsoid(), 4000, 0), units="mm"))
+    return plan(load_cloud(samples(ellipsoid(), 4000, 0), units="mm"), settings=FLOATING)
 
 
 def test_point_collider_finds_exactly_the_points_in_a_box():
@@ -46,7 +47,7 @@ def test_point_collider_finds_exactly_the_points_in_a_box():
 
 
 def test_a_clean_cloud_plans_like_its_mesh(cloud_plan):
-    mesh_plan = plan(ellipsoid(), units="mm")
+    mesh_plan = plan(ellipsoid(), units="mm", settings=FLOATING)
     assert [c.status for c in cloud_plan.candidates] == ["ok"] * 24
     assert cloud_plan.object.center_source == "convex_hull"
     by_index = {c.index: c for c in mesh_plan.candidates}
@@ -65,18 +66,18 @@ def test_a_clean_cloud_plans_like_its_mesh(cloud_plan):
 def test_points_of_another_body_collide():
     body = samples(ellipsoid(), 4000, 1)
     obstacle = samples(trimesh.creation.box([8.0, 8.0, 8.0]), 600, 2) + [0.0, 0.0, 24.0]
-    result = plan(load_cloud(np.vstack([body, obstacle]), units="mm"))
+    result = plan(load_cloud(np.vstack([body, obstacle]), units="mm"), settings=FLOATING)
     blocked = [c for c in result.candidates if c.status == "collision"]
     assert blocked
     # Closing along z means a pad above the body, inside the box's points.
     assert all(abs(c.closing[2]) < 0.9 for c in result.ranked)
-    assert any("points outside the pressed patches" in c.reason for c in blocked)
+    assert any("meets the object's points beyond the pads' press" in c.reason for c in blocked)
 
 
 def test_single_view_flags_contacts_on_unseen_surface():
     view = render_view(ellipsoid(), units="mm", camera=[0.0, 0.0, 0.15], noise=0.05e-3,
                        resolution=(160, 120))
-    result = plan(view.to_cloud())
+    result = plan(view.to_cloud(), settings=FLOATING)
     ok = [c for c in result.candidates if c.status == "ok"]
     assert ok
     for c in ok:
@@ -101,7 +102,7 @@ def test_plan_json_and_cli_on_a_cloud_file(tmp_path, cloud_plan):
     out = tmp_path / "plan.json"
     png = tmp_path / "plan.png"
     assert main(["plan", str(path), "--units", "mm", "--json", str(out), "--figure", str(png),
-                 "--voxel-size", "0.8", "--quiet"]) == 0
+                 "--voxel-size", "0.8", "--support", "none", "--quiet"]) == 0
     written = json.loads(out.read_text())
     steps = [s["step"] for s in written["mesh"]["steps"]]
     assert "voxel_down_sample" in steps and written["counts"]["ok"] > 0
@@ -112,7 +113,7 @@ def test_plan_json_and_cli_on_a_cloud_file(tmp_path, cloud_plan):
 def test_poisson_and_ball_pivoting_reconstructions_plan():
     points = samples(ellipsoid(), 6000, 4)
     for method in ("poisson", "ball_pivoting"):
-        cloud = load_cloud(points, units="mm", options=CloudSettings(reconstruct=method))
-        assert cloud.mesh is not None
-        result = plan(cloud)
+        cloud = load_cloud(points, units="mm", settings=CloudSettings(reconstruct=method))
+        assert cloud.reconstruction is not None
+        result = plan(cloud, settings=FLOATING)
         assert result.counts()["ok"] > 12

@@ -18,7 +18,7 @@ mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the optional extra 'sim
 from softgrasp.cli import main  # noqa: E402
 from softgrasp.outputs import write_json  # noqa: E402
 from softgrasp.plan_json import plan_to_dict  # noqa: E402
-from softgrasp.planner import plan  # noqa: E402
+from softgrasp.planner import PlanSettings, plan  # noqa: E402
 from softgrasp.quality import Contact  # noqa: E402
 from softgrasp.simulate import (  # noqa: E402
     GraspScene,
@@ -133,7 +133,7 @@ def ball_plan(tmp_path_factory):
     folder = tmp_path_factory.mktemp("ball")
     path = folder / "ball.stl"
     trimesh.creation.icosphere(subdivisions=3, radius=15.0).export(path)
-    result = plan(str(path), units="mm")
+    result = plan(str(path), units="mm", settings=PlanSettings(support="none"))
     out = folder / "ball_plan.json"
     write_json(plan_to_dict(result), str(out))
     return result, out

@@ -121,6 +121,7 @@ def plan(
     postures = generate_postures(chosen)
     target_ids = tuple(s.id for s in chosen if s.type in GRASPABLE_TYPES)
 
+    support = settings.support_plane(surface.points)
     t0 = time.perf_counter()
     props = surface.mass_properties(settings.density)
     timings["mass_properties"] = time.perf_counter() - t0
@@ -132,11 +133,11 @@ def plan(
                    + "; nothing to plan")
         timings["total"] = time.perf_counter() - start
         return PlanResult(segmentation, gripper, settings, props, [], [], target_ids, message,
-                          timings)
+                          timings, support)
 
-    ev = Evaluation(surface, segments, segmentation.labels, gripper, settings, props)
+    ev = Evaluation(surface, segments, gripper, settings, props, support)
     candidates, ranked = rank(evaluate(ev, postures, progress))
     timings.update(ev.timings)
     timings["total"] = time.perf_counter() - start
     return PlanResult(segmentation, gripper, settings, props, candidates, ranked, target_ids,
-                      _summary(candidates, len(target_ids)), timings)
+                      _summary(candidates, len(target_ids)), timings, support)

@@ -230,6 +230,9 @@ class PlanResult:
         A summary; says clearly when the surface has no graspable region.
     timings : dict
         Seconds spent per stage.
+    support : (4,) ndarray or None
+        The support plane ``(nx, ny, nz, d)`` the gripper had to stay above (metres), as
+        resolved from ``settings.support``; None without one.
     """
 
     segmentation: Segmentation
@@ -241,6 +244,7 @@ class PlanResult:
     targets: tuple
     message: str
     timings: dict = field(default_factory=dict)
+    support: np.ndarray | None = None
 
     @property
     def surface(self) -> Surface:

@@ -8,11 +8,12 @@ import numpy as np
 
 from ..parameters import check_parameters, parameter
 
-__all__ = ["FC_EDGES", "STANDARD_GRAVITY", "WATER_DENSITY", "PlanSettings"]
+__all__ = ["FC_EDGES", "STANDARD_GRAVITY", "SUPPORT_MODES", "WATER_DENSITY", "PlanSettings"]
 
 STANDARD_GRAVITY = 9.80665  # m/s²
 WATER_DENSITY = 1000.0  # kg/m³
 FC_EDGES = 20  # GraspIt! linearizes the soft cone with 20 edges
+SUPPORT_MODES = ("auto", "none")
 
 
 @dataclass(frozen=True)
@@ -34,8 +35,14 @@ class PlanSettings:
         when it runs out the bounds are still valid, only wider (status
         ``"max_iterations"``).
     seam_tolerance : float or None
-        How far another region may reach into a pad without counting as a collision, m
-        (default: half the press depth).
+        How far past the press depth the surface may reach into a pad without counting as
+        a collision, m (default: half the press depth).
+    support : {'auto', 'none'} or (4,) tuple
+        The support plane the object rests on; no gripper body may pass below it.
+        ``"auto"``: the plane through the object's lowest point along ``gravity``,
+        normal to it; ``"none"``: no support (the paper's setting); four numbers
+        ``(nx, ny, nz, d)``: the plane ``n·x + d = 0`` (metres), ``n`` pointing away
+        from the support.
     """
 
     density: float = parameter(WATER_DENSITY, unit="kg/m^3", minimum=0.0, strict=True,
@@ -53,12 +60,26 @@ class PlanSettings:
                                         doc="hull refinements per epsilon")
     seam_tolerance: float | None = parameter(
         None, unit="length", minimum=0.0, optional=True, sweep="planner",
-        doc="reach of another region into a pad before it collides (default: half the "
-        "press depth)")
+        doc="how far past the press depth the surface may reach into a pad before it "
+        "collides (default: half the press depth)")
+    support: str | tuple = parameter(
+        "auto", kind="plane", unit="length", choices=SUPPORT_MODES, sweep="planner",
+        doc="the table: 'auto' (the plane under the object's lowest point along gravity), "
+        "'none', or (nx, ny, nz, d), the plane n·x + d = 0 in metres with n pointing up")
 
     def __post_init__(self):
         check_parameters(self)
 
     def seam(self, press_depth: float) -> float:
-        """The seam tolerance in force, m."""
+        """The tolerance past the press depth in force, m."""
         return 0.5 * press_depth if self.seam_tolerance is None else self.seam_tolerance
+
+    def support_plane(self, points: np.ndarray) -> np.ndarray | None:
+        """The support plane ``(nx, ny, nz, d)`` (metres) for an object of these points
+        (``"auto"`` resolved), or None."""
+        if isinstance(self.support, str):
+            if self.support == "none":
+                return None
+            normal = -np.asarray(self.gravity, dtype=float)
+            return np.r_[normal, -float(np.min(np.asarray(points) @ normal))]
+        return np.asarray(self.support, dtype=float)

@@ -60,10 +60,10 @@ class Evaluation:
 
     surface: Surface
     segments: list
-    labels: np.ndarray
     gripper: Gripper
     settings: PlanSettings
     props: ObjectProperties
+    support: np.ndarray | None = None
     timings: dict = field(default_factory=lambda: {"patches": 0.0, "collision": 0.0,
                                                    "quality": 0.0})
     _collider: Collider | None = None
@@ -76,7 +76,7 @@ class Evaluation:
     def collider(self) -> Collider:
         if self._collider is None:
             t0 = time.perf_counter()
-            self._collider = self.surface.collider(self.labels)
+            self._collider = self.surface.collider()
             self.timings["collision"] += time.perf_counter() - t0
         return self._collider
 
@@ -163,7 +163,7 @@ def collide(ev: Evaluation, segment: Segment, first: Posture, placement: PadPlac
     t0 = time.perf_counter()
     boxes = gripper_boxes(ev.gripper, first.position, approach_sign * first.approach,
                           first.closing, placement.faces)
-    report = check_gripper(ev.collider, boxes, segment.id, ev.seam, coefficients=segment)
+    report = check_gripper(ev.collider, boxes, ev.gripper.press_depth, ev.seam, ev.support)
     ev.timings["collision"] += time.perf_counter() - t0
     return report, boxes
 
@@ -174,6 +174,17 @@ def score(ev: Evaluation, placement: PadPlacement) -> GraspQuality:
     quality = grasp_quality(placement.contacts, ev.props, ev.gripper.mu, ev.settings)
     ev.timings["quality"] += time.perf_counter() - t0
     return quality
+
+
+def _collision_reason(parts: tuple, element_name: str) -> str:
+    bodies = [p for p in parts if p != "support"]
+    said = []
+    if bodies:
+        said.append(f"{', '.join(bodies)} {'meets' if len(bodies) == 1 else 'meet'} the "
+                    f"object's {element_name} beyond the pads' press")
+    if "support" in parts:
+        said.append("the gripper passes below the support plane")
+    return "; ".join(said)
 
 
 def _swap_finger(name: str) -> str:
@@ -225,9 +236,7 @@ def _evaluate_group(ev: Evaluation, postures, members) -> list:
             parts = report.parts
             if p.closing @ first.closing < 0:  # the fingers swap
                 parts = tuple(_swap_finger(n) for n in parts)
-            reason = (f"{', '.join(parts)} overlap{'s' if len(parts) == 1 else ''} "
-                      f"{len(report.elements)} {ev.collider.element_name} outside the "
-                      f"pressed patches")
+            reason = _collision_reason(parts, ev.collider.element_name)
             results.append((index, _placed(ev, index, p, first, placement, "collision",
                                            reason, parts)))
             continue

@@ -107,12 +107,9 @@ class ObjectProperties:
 
 @runtime_checkable
 class Collider(Protocol):
-    """A surface's elements prepared for box queries, each with its region label."""
+    """A surface's elements prepared for box queries."""
 
     element_name: str
-
-    @property
-    def labels(self) -> np.ndarray: ...
 
     @property
     def n_elements(self) -> int: ...
@@ -188,8 +185,8 @@ class Surface(Protocol):
         """(n, 3) outward unit normals of every element."""
         ...
 
-    def collider(self, labels: np.ndarray) -> Collider:
-        """The elements the gripper must miss, labelled by region (``labels`` per element)."""
+    def collider(self) -> Collider:
+        """The elements the gripper must miss."""
         ...
 
     def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:

@@ -210,13 +210,12 @@ class CloudSurface:
     def element_normals(self) -> np.ndarray:
         return self.normals
 
-    def collider(self, labels: np.ndarray) -> PointCollider | MeshCollider:
+    def collider(self) -> PointCollider | MeshCollider:
         """The points themselves, or the reconstructed mesh with each face labelled as
         its nearest point."""
         if self.reconstruction is None:
-            return PointCollider(self.points, labels)
-        _, nearest = self.tree.query(self.reconstruction.triangles_center)
-        return MeshCollider(self.reconstruction, np.asarray(labels)[nearest])
+            return PointCollider(self.points)
+        return MeshCollider(self.reconstruction)
 
     def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:
         """Share of ``weights`` at ``points`` within :attr:`seen_radius` of an observed

@@ -1,8 +1,7 @@
 """A surface's elements prepared for many box queries: FCL for meshes, a k-d tree for points.
 
-Both colliders answer the same question, which elements overlap a box, and carry every
-element's region label, so the planner's collision rule (:mod:`softgrasp.planner.collide`)
-is written once for meshes and clouds.
+Both colliders answer the same question, which elements overlap a box, so the planner's
+collision rule (:mod:`softgrasp.planner.collide`) is written once for meshes and clouds.
 """
 
 from __future__ import annotations
@@ -38,18 +37,14 @@ class MeshCollider:
     Parameters
     ----------
     mesh : trimesh.Trimesh
-    labels : (F,) int array, optional
-        Region label of every face (default: all 0).
     """
 
     element_name = "faces"
 
-    def __init__(self, mesh: trimesh.Trimesh, labels: ArrayLike | None = None):
+    def __init__(self, mesh: trimesh.Trimesh):
         fcl = _fcl()
         self.vertices = np.asarray(mesh.vertices, dtype=np.float64)
         self.faces = np.asarray(mesh.faces, dtype=np.int64)
-        self.labels = (np.zeros(len(self.faces), dtype=np.int64) if labels is None
-                       else np.asarray(labels))
         model = fcl.BVHModel()
         model.beginModel(len(self.vertices), len(self.faces))
         model.addSubModel(self.vertices, self.faces.astype(np.int32))
@@ -95,18 +90,14 @@ class PointCollider:
     Parameters
     ----------
     points : (n, 3) array_like
-    labels : (n,) int array, optional
-        Region label of every point (default: all 0).
     """
 
     element_name = "points"
 
-    def __init__(self, points: ArrayLike, labels: ArrayLike | None = None):
+    def __init__(self, points: ArrayLike):
         from scipy.spatial import cKDTree
 
         self.points = np.asarray(points, dtype=np.float64)
-        self.labels = (np.zeros(len(self.points), dtype=np.int64) if labels is None
-                       else np.asarray(labels))
         self._tree = cKDTree(self.points)
 
     @property

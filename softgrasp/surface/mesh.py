@@ -96,8 +96,8 @@ class MeshSurface:
     def element_normals(self) -> np.ndarray:
         return self.mesh.face_normals
 
-    def collider(self, labels: np.ndarray) -> MeshCollider:
-        return MeshCollider(self.mesh, labels)
+    def collider(self) -> MeshCollider:
+        return MeshCollider(self.mesh)
 
     def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:
         return None

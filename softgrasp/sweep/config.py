@@ -325,6 +325,9 @@ def _base_values(gripper_file, units, scale, base_dir, source) -> dict:
         si = getattr(defaults[p.namespace], p.field)
         if si is None:
             values[name] = None
+        elif p.kind == "plane":
+            values[name] = si if isinstance(si, str) else (
+                *(float(v) for v in si[:3]), float(f"{float(si[3]) / scale:.12g}"))
         elif p.kind == "vector":
             values[name] = tuple(float(v) for v in si)
         elif p.kind == "int":

@@ -40,7 +40,8 @@ class Parameter:
     name : str
         Dotted name, ``namespace.field``.
     kind : str
-        ``"float"``, ``"int"`` or ``"vector"`` (three numbers).
+        ``"float"``, ``"int"``, ``"vector"`` (three numbers) or ``"plane"`` (one of
+        ``choices``, or four numbers ``nx ny nz d`` with ``d`` a length).
     unit : str
         ``"length"`` (config units), ``"area"`` (config units²) or an SI unit / ``"1"``.
     minimum : float
@@ -58,6 +59,7 @@ class Parameter:
     strict: bool
     optional: bool
     description: str
+    choices: tuple = ()
 
     @property
     def namespace(self) -> str:
@@ -71,8 +73,10 @@ class Parameter:
         """SI value per config value."""
         return {"length": metres_per_unit, "area": metres_per_unit ** 2}.get(self.unit, 1.0)
 
-    def check(self, value: Any, where: str) -> int | float | tuple[float, ...]:
+    def check(self, value: Any, where: str) -> int | float | str | tuple[float, ...]:
         """The value as a float / int / tuple, or ConfigError naming ``where``."""
+        if self.kind == "plane":
+            return self._plane(value, where)
         if self.kind == "vector":
             if (not isinstance(value, list) or len(value) != 3
                     or not all(_is_number(v) for v in value)):
@@ -96,6 +100,17 @@ class Parameter:
             raise ConfigError(f"{where}: {self.name!r} must be a finite number "
                               f"{bound} {self.minimum:g}, got {value!r}")
         return number
+
+
+    def _plane(self, value: Any, where: str) -> str | tuple[float, ...]:
+        if isinstance(value, str) and value in self.choices:
+            return value
+        if (isinstance(value, list) and len(value) == 4 and all(_is_number(v) for v in value)
+                and math.isfinite(sum(value)) and any(v != 0 for v in value[:3])):
+            return tuple(float(v) for v in value)
+        raise ConfigError(f"{where}: {self.name!r} must be one of {list(self.choices)} or a "
+                          f"list of four numbers [nx, ny, nz, d] (d in the config's units), "
+                          f"got {value!r}")
 
 
 def _is_number(value) -> bool:
@@ -131,7 +146,7 @@ def _declared() -> list:
             unit = {"direction": "1"}.get(c.unit, c.unit)
             minimum = -math.inf if c.minimum is None else c.minimum
             out.append(Parameter(f"{c.sweep}.{f.name}", c.kind, unit, minimum, c.strict,
-                                 c.optional, c.doc))
+                                 c.optional, c.doc, c.choices))
     order = {name: i for i, name in enumerate(NAMESPACES)}
     return sorted(out, key=lambda p: order[p.namespace])
 
@@ -167,6 +182,9 @@ def stage_inputs(
             return value
         if PARAMETERS[name].kind == "vector":
             return np.asarray(value, dtype=float)
+        if PARAMETERS[name].kind == "plane":
+            return value if isinstance(value, str) else (*value[:3],
+                                                         value[3] * metres_per_unit)
         return value * PARAMETERS[name].scale(metres_per_unit)
 
     def fields_of(namespace):
