@@ -70,7 +70,8 @@ start = time.perf_counter()
 for name in OBJECTS:
     t0 = time.perf_counter()
     first = plan(name, gripper=GRIPPER, targets=[], threshold=THRESHOLDS.get(name))
-    result = plan(first.segmentation, gripper=GRIPPER, settings=PlanSettings(support="none"),
+    result = plan(first.segmentation, gripper=GRIPPER,
+                  settings=PlanSettings(support="none", pad_swaps=True),
                   targets=targets_of(name, first.segmentation))
     planned = time.perf_counter() - t0
     ranked = result.ranked[: args.limit] if args.limit else result.ranked

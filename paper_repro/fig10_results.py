@@ -20,9 +20,10 @@ bottle's 90 mm body, and its 60 mm fingers do not reach that body's equator, so 
 reproduction widens the opening to 100 mm and lengthens the fingers to 80 mm (palm 130 mm);
 everything else is the default (22 x 38 mm pads, 2 mm press depth, mu 0.5).
 
-Support: the paper plans on objects in free space, so this script plans with
-``support="none"`` (``softgrasp plan --support none``): no table under the objects, grasps
-from below allowed.
+Paper mode: the paper plans on objects in free space with 24 postures per region, so this
+script plans with ``support="none"`` (no table under the objects, grasps from below allowed)
+and ``pad_swaps=True`` (each grasp also with the fingers swapped, which softgrasp otherwise
+counts once).
 
 Run: .venv/bin/python paper_repro/fig10_results.py
 """
@@ -43,7 +44,7 @@ from softgrasp.shapes import GRASPABLE_TYPES
 
 FIGURES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "figures")
 GRIPPER = DEFAULT_GRIPPER.replace(max_opening=0.100, finger_length=0.080, palm_width=0.130)
-PAPER = PlanSettings(support="none")  # the paper's objects float in free space
+PAPER = PlanSettings(support="none", pad_swaps=True)  # free space, the paper's 24 postures
 MM = 1000.0
 
 # --- 1. Which duck -----------------------------------------------------------------------

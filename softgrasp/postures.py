@@ -13,6 +13,11 @@ semi-axes), before the planner's collision test and evaluation. Lengths in metre
   ``±l/4`` from it, with ``l`` the length between the end faces (``Segment.extent[2]``).
   4 x 2 x 3 = 24 candidates.
 
+Turning the closing direction by 180 degrees swaps the two identical fingers and nothing
+else: the paper's 24 are 12 physical grasps, each twice. By default each is generated once
+(the closings at 0 and 90 degrees, the cylinder's closing along ``+`` the other axis: 12 per
+region); ``pad_swaps=True`` gives the paper's 24.
+
 Order: candidates come in that nesting (approach outermost; for cylinders heights
 innermost: middle, +l/4, -l/4), regions in the order given.
 
@@ -105,14 +110,16 @@ def _tip_curvature(semi: np.ndarray, tip: int, along: int, surface: str) -> floa
     return float(semi[tip] / semi[along] ** 2)
 
 
-def postures_for_segment(segment: Segment) -> list:
-    """The 24 candidate postures of one ellipsoid or elliptic-cylinder region.
+def postures_for_segment(segment: Segment, pad_swaps: bool = False) -> list:
+    """The candidate postures of one ellipsoid or elliptic-cylinder region: 12 distinct
+    grasps, or the paper's 24 with ``pad_swaps`` (each also with the fingers swapped).
 
     Parameters
     ----------
     segment : softgrasp.segmentation.Segment
-        Uses ``id``, ``type``, ``center``, ``axes``, ``semi_axes``, ``extent``, ``faces``
-        is not needed.
+        Uses ``id``, ``type``, ``center``, ``axes``, ``semi_axes``, ``extent``.
+    pad_swaps : bool
+        Also generate each grasp with the closing direction reversed.
 
     Returns
     -------
@@ -140,12 +147,12 @@ def postures_for_segment(segment: Segment) -> list:
             if surface == ELLIPSOID:
                 first = min(m for m in range(3) if m != i)
                 closings, c = [], axes[first]
-                for _ in range(4):
+                for _ in range(4 if pad_swaps else 2):
                     closings.append(c)
                     c = np.cross(approach, c)
             else:
                 other = 1 - i
-                closings = [axes[other], -axes[other]]
+                closings = [axes[other], -axes[other]] if pad_swaps else [axes[other]]
             for closing in closings:
                 j = int(np.argmax(np.abs(axes @ closing)))
                 across = np.cross(approach, closing)
@@ -169,9 +176,9 @@ def postures_for_segment(segment: Segment) -> list:
     return out
 
 
-def generate_postures(segments: Iterable[Segment]) -> list:
+def generate_postures(segments: Iterable[Segment], pad_swaps: bool = False) -> list:
     """Candidate postures of every ellipsoid and elliptic cylinder in ``segments``."""
     out = []
     for segment in segments:
-        out.extend(postures_for_segment(segment))
+        out.extend(postures_for_segment(segment, pad_swaps))
     return out

@@ -40,11 +40,11 @@ def ellipsoid_plan(ellipsoid_segmentation):
     return plan(ellipsoid_segmentation, settings=FLOATING)
 
 
-def test_an_unobstructed_ellipsoid_gives_24_ranked_grasps(ellipsoid_plan):
+def test_an_unobstructed_ellipsoid_gives_12_ranked_grasps(ellipsoid_plan):
     result = ellipsoid_plan
-    assert len(result.candidates) == 24
-    assert [c.status for c in result.candidates] == ["ok"] * 24
-    assert sorted(c.rank for c in result.candidates) == list(range(1, 25))
+    assert len(result.candidates) == 12
+    assert [c.status for c in result.candidates] == ["ok"] * 12
+    assert sorted(c.rank for c in result.candidates) == list(range(1, 13))
     eps = [c.quality.epsilon.value for c in result.ranked]
     assert all(a >= b for a, b in zip(eps, eps[1:], strict=False))
     for c in result.candidates:
@@ -102,7 +102,7 @@ def test_collision_with_another_body_above_the_target():
     segmentation = decompose(trimesh.util.concatenate([target, obstacle]), units="mm")
     target_id = next(s.id for s in segmentation.segments if abs(s.center[2]) < 0.005)
     result = plan(segmentation, targets=[target_id], settings=FLOATING)
-    assert len(result.candidates) == 24
+    assert len(result.candidates) == 12
     for c in result.candidates:
         from_above = c.approach[2] < -0.9  # the palm ends up above, around the obstacle
         assert (c.status == "collision") == from_above, (c.index, c.status, c.reason)
@@ -146,11 +146,12 @@ def test_ranking_is_invariant_under_a_rigid_motion(ellipsoid_plan):
     settings = PlanSettings(gravity=rotation @ np.array([0.0, 0.0, -1.0]), support="none")
     result = plan(moved, units="mm", settings=settings)
     original = ellipsoid_plan.candidates
-    assert len(result.candidates) == len(original) == 24
+    assert len(result.candidates) == len(original) == 12
 
     def match(c):
         a, k = rotation.T @ c.approach, rotation.T @ c.closing
-        found = [o for o in original if o.approach @ a > 0.999 and o.closing @ k > 0.999]
+        # The same grasp: the approach, and the closing line (the finger swap is no change).
+        found = [o for o in original if o.approach @ a > 0.999 and abs(o.closing @ k) > 0.999]
         assert len(found) == 1
         return found[0]
 

@@ -48,7 +48,7 @@ def test_point_collider_finds_exactly_the_points_in_a_box():
 
 def test_a_clean_cloud_plans_like_its_mesh(cloud_plan):
     mesh_plan = plan(ellipsoid(), units="mm", settings=FLOATING)
-    assert [c.status for c in cloud_plan.candidates] == ["ok"] * 24
+    assert [c.status for c in cloud_plan.candidates] == ["ok"] * 12
     assert cloud_plan.object.center_source == "convex_hull"
     by_index = {c.index: c for c in mesh_plan.candidates}
     for c in cloud_plan.candidates:

@@ -31,7 +31,8 @@ def direction_index(v):
 
 def test_ellipsoid_has_6_approaches_times_4_closings_at_the_centre():
     semi = [0.010, 0.020, 0.030]
-    postures = postures_for_segment(region("ellipsoid", semi, [0.02, 0.04, 0.06]))
+    postures = postures_for_segment(region("ellipsoid", semi, [0.02, 0.04, 0.06]),
+                                    pad_swaps=True)
     assert len(postures) == 24
     approaches = [direction_index(p.approach) for p in postures]
     assert sorted(set(approaches)) == [(i, s) for i in range(3) for s in (-1, 1)]
@@ -64,7 +65,8 @@ def test_ellipsoid_curvatures_are_those_of_the_closing_axis_tip():
 def test_cylinder_has_4_approaches_2_closings_3_heights():
     length = 0.12
     semi = [0.015, 0.025, np.nan]
-    postures = postures_for_segment(region("elliptic_cylinder", semi, [0.03, 0.05, length]))
+    postures = postures_for_segment(region("elliptic_cylinder", semi, [0.03, 0.05, length]),
+                                    pad_swaps=True)
     assert len(postures) == 24
     approaches = [direction_index(p.approach) for p in postures]
     assert sorted(set(approaches)) == [(0, -1), (0, 1), (1, -1), (1, 1)]
@@ -91,4 +93,21 @@ def test_other_region_types_give_no_postures_and_regions_are_concatenated():
                               region("plane", [np.nan] * 3, [1, 1, 0], sid=4),
                               region("elliptic_cylinder", [.01, .02, np.nan], [1, 1, 1],
                                      sid=5)])
-    assert [p.segment_id for p in both] == [3] * 24 + [5] * 24
+    assert [p.segment_id for p in both] == [3] * 12 + [5] * 12
+
+
+@pytest.mark.parametrize("kind, semi", [("ellipsoid", [.01, .02, .03]),
+                                        ("elliptic_cylinder", [.01, .02, np.nan])])
+def test_by_default_each_physical_grasp_once(kind, semi):
+    """The paper's 24 are 12 grasps twice over: reversing the closing direction only swaps
+    the identical fingers."""
+    twins = postures_for_segment(region(kind, semi, [0.02, 0.04, 0.06]), pad_swaps=True)
+    distinct = postures_for_segment(region(kind, semi, [0.02, 0.04, 0.06]))
+    assert len(distinct) == 12
+
+    def key(p):
+        closing = p.closing if p.closing[np.argmax(np.abs(p.closing))] > 0 else -p.closing
+        return (*np.round(p.approach, 9), *np.round(closing, 9), round(p.height, 9))
+
+    assert len({key(p) for p in distinct}) == 12
+    assert {key(p) for p in twins} == {key(p) for p in distinct}

@@ -118,7 +118,7 @@ def plan(
     surface = segmentation.surface
     segments = segmentation.segments
     chosen = select_targets(segments, targets)
-    postures = generate_postures(chosen)
+    postures = generate_postures(chosen, settings.pad_swaps)
     target_ids = tuple(s.id for s in chosen if s.type in GRASPABLE_TYPES)
 
     support = settings.support_plane(surface.points)

@@ -37,6 +37,10 @@ class PlanSettings:
     seam_tolerance : float or None
         How far past the press depth the surface may reach into a pad without counting as
         a collision, m (default: half the press depth).
+    pad_swaps : bool
+        Also plan each grasp with the closing direction reversed, which only swaps the two
+        identical fingers: the paper's 24 postures per region instead of the 12 distinct
+        grasps.
     support : {'auto', 'none'} or (4,) tuple
         The support plane the object rests on; no gripper body may pass below it.
         ``"auto"``: the plane through the object's lowest point along ``gravity``,
@@ -62,6 +66,10 @@ class PlanSettings:
         None, unit="length", minimum=0.0, optional=True, sweep="planner",
         doc="how far past the press depth the surface may reach into a pad before it "
         "collides (default: half the press depth)")
+    pad_swaps: bool = parameter(
+        False, kind="bool", sweep="planner",
+        doc="also plan each grasp with the fingers swapped (the paper's "
+        "24 postures per region; the same physical grasp twice)")
     support: str | tuple = parameter(
         "auto", kind="plane", unit="length", choices=SUPPORT_MODES, sweep="planner",
         doc="the table: 'auto' (the plane under the object's lowest point along gravity), "

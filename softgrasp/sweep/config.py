@@ -330,6 +330,8 @@ def _base_values(gripper_file, units, scale, base_dir, source) -> dict:
                 *(float(v) for v in si[:3]), float(f"{float(si[3]) / scale:.12g}"))
         elif p.kind == "vector":
             values[name] = tuple(float(v) for v in si)
+        elif p.kind == "bool":
+            values[name] = bool(si)
         elif p.kind == "int":
             values[name] = int(si)
         else:  # 12 digits: 0.022 m shows as 22 mm, not 21.999999999999996

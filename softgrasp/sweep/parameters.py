@@ -40,7 +40,7 @@ class Parameter:
     name : str
         Dotted name, ``namespace.field``.
     kind : str
-        ``"float"``, ``"int"``, ``"vector"`` (three numbers) or ``"plane"`` (one of
+        ``"float"``, ``"int"``, ``"bool"``, ``"vector"`` (three numbers) or ``"plane"`` (one of
         ``choices``, or four numbers ``nx ny nz d`` with ``d`` a length).
     unit : str
         ``"length"`` (config units), ``"area"`` (config units²) or an SI unit / ``"1"``.
@@ -77,6 +77,11 @@ class Parameter:
         """The value as a float / int / tuple, or ConfigError naming ``where``."""
         if self.kind == "plane":
             return self._plane(value, where)
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise ConfigError(f"{where}: {self.name!r} must be true or false, got "
+                                  f"{value!r}")
+            return value
         if self.kind == "vector":
             if (not isinstance(value, list) or len(value) != 3
                     or not all(_is_number(v) for v in value)):
@@ -178,7 +183,7 @@ def stage_inputs(
     """
     def si(name):
         value = values[name]
-        if value is None or PARAMETERS[name].kind == "int":
+        if value is None or PARAMETERS[name].kind in ("int", "bool"):
             return value
         if PARAMETERS[name].kind == "vector":
             return np.asarray(value, dtype=float)
