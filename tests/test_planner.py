@@ -130,7 +130,7 @@ def test_no_contact_when_the_pads_miss_the_mesh(ellipsoid_segmentation):
 
 
 def test_no_graspable_region_is_a_message_not_an_error():
-    box = trimesh.creation.box(extents=(40.0, 30.0, 20.0))
+    box = trimesh.creation.box(extents=(200.0, 150.0, 120.0))  # every face pair too wide
     result = plan(box, units="mm")
     assert result.candidates == [] and result.ranked == []
     assert "no graspable region" in result.message

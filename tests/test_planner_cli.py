@@ -51,7 +51,8 @@ def test_options_reach_the_plan(tmp_path):
 
 def test_no_graspable_region_exits_0_with_a_message(tmp_path, capsys):
     path = tmp_path / "box.stl"
-    trimesh.creation.box(extents=(40.0, 30.0, 20.0)).export(path)
+    # Every pair of opposite faces is wider than the gripper opens.
+    trimesh.creation.box(extents=(200.0, 150.0, 120.0)).export(path)
     out = tmp_path / "box.json"
     assert main(["plan", str(path), "--units", "mm", "--json", str(out)]) == 0
     assert "no graspable region" in capsys.readouterr().out

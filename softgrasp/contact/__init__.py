@@ -7,6 +7,8 @@ Everything is in SI units (metres); see the submodules for the models.
 from softgrasp.contact.eccentricity import (
     ELLIPSE_MODELS,
     eccentricity_ellipse,
+    eccentricity_polygon,
+    eccentricity_rectangle,
     eccentricity_strip,
 )
 from softgrasp.contact.gap import INTERIOR_CHOICES, MeshGap, QuadricGap
@@ -29,6 +31,8 @@ __all__ = [
     "QuadricGap",
     "contact_patch",
     "eccentricity_ellipse",
+    "eccentricity_polygon",
+    "eccentricity_rectangle",
     "eccentricity_strip",
     "mesh_contact_patch",
     "quadric_contact_patch",

@@ -9,12 +9,14 @@ with ``s`` the contact pressure and ``r`` the distance from the patch centre; th
 coefficient cancels. Under the Winkler elastic foundation the pressure is proportional to
 the interpenetration, which is quadratic for a flat pad pressed into a paraboloid.
 
-Two patch shapes have closed forms:
+These patch shapes have closed forms:
 
 * an ellipse with semi-axes ``a, b`` under ``s = pmax (1 - x^2/a^2 - y^2/b^2)``
-  (paper Eqs. 15-17; an ellipsoid or any doubly curved convex surface), and
+  (paper Eqs. 15-17; an ellipsoid or any doubly curved convex surface),
 * a rectangle of half-width ``a`` and half-length ``b`` under ``s = pmax (1 - x^2/a^2)``
-  (paper Eqs. 18-19, corrected; a cylinder pressed across its generatrix).
+  (paper Eqs. 18-19, corrected; a cylinder pressed across its generatrix), and
+* any convex polygon under uniform pressure (a flat pad pressed flat on a flat face,
+  clipped to the face's outline), with the pad's rectangle as its simplest case.
 
 Both return metres when the semi-axes are in metres (``e_n`` is a length). See
 ``docs/errata.md`` for the derivations and the corrections to the printed formulas.
@@ -28,7 +30,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.special import ellipe
 
-__all__ = ["ELLIPSE_MODELS", "eccentricity_ellipse", "eccentricity_strip"]
+__all__ = ["ELLIPSE_MODELS", "eccentricity_ellipse", "eccentricity_polygon",
+           "eccentricity_rectangle", "eccentricity_strip"]
 
 ELLIPSE_MODELS = ("exact", "approx", "ciocarlie")
 
@@ -164,3 +167,74 @@ def eccentricity_strip(a: ArrayLike, b: ArrayLike) -> float | np.ndarray:
         + 3.0 * _excess_over_t3(t)
     )
     return _scalar_or_array(np.asarray(b * bracket / 80.0, dtype=float))
+
+
+def eccentricity_rectangle(a: float, b: float) -> float:
+    """Eccentricity ``e_n`` of a uniformly pressed rectangle ``|x| <= a, |y| <= b``.
+
+    A flat pad pressed flat on a flat face: the pressure is the same everywhere, so
+    ``e_n`` is the mean distance from the centre,
+
+        e_n = d / 3 + a^2 / (6 b) ln((b + d) / a) + b^2 / (6 a) ln((a + d) / b),
+        d = sqrt(a^2 + b^2),
+
+    from ``int_0^a int_0^b sqrt(x^2 + y^2) dy dx = [2 a b d + a^3 ln((b + d)/a)
+    + b^3 ln((a + d)/b)] / 6``. A square of side 2 gives 0.7652.
+    """
+    a = float(_positive_finite("a", a))
+    b = float(_positive_finite("b", b))
+    d = math.hypot(a, b)
+    return d / 3 + a * a / (6 * b) * math.log((b + d) / a) + b * b / (6 * a) * math.log(
+        (a + d) / b)
+
+
+def eccentricity_polygon(vertices: ArrayLike) -> tuple[float, float, np.ndarray]:
+    """Area, eccentricity ``e_n`` and centroid of a uniformly pressed convex polygon.
+
+    ``e_n`` is the mean distance from the centroid. Split into triangles with their apex
+    there, each edge at distance ``h`` from it, running from ``s_1`` to ``s_2`` along the
+    edge from the foot of the perpendicular, contributes exactly
+
+        int r dA = h^3 / 6 [F(s_2 / h) - F(s_1 / h)],  F(t) = t sqrt(1 + t^2) + asinh(t)
+
+    (polar coordinates: ``int rho(theta)^3 / 3 dtheta`` with ``rho = h sec``). For the
+    rectangle this is :func:`eccentricity_rectangle`.
+
+    Parameters
+    ----------
+    vertices : (k, 2) array_like
+        The polygon, convex, counter-clockwise, in metres.
+
+    Returns
+    -------
+    area : float
+        m².
+    en : float
+        m.
+    centroid : (2,) ndarray
+    """
+    p = np.asarray(vertices, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2 or len(p) < 3:
+        raise ValueError(f"vertices must be a (k >= 3, 2) polygon, got shape {p.shape}")
+    q = np.roll(p, -1, axis=0)
+    cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
+    area = 0.5 * float(cross.sum())
+    if not area > 0:
+        raise ValueError("vertices must be a counter-clockwise polygon with positive area")
+    centroid = np.array([((p[:, 0] + q[:, 0]) * cross).sum(),
+                         ((p[:, 1] + q[:, 1]) * cross).sum()]) / (6.0 * area)
+    a, b = p - centroid, q - centroid
+    edge = b - a
+    length = np.linalg.norm(edge, axis=1)
+    keep = length > 0
+    a, b, edge, length = a[keep], b[keep], edge[keep], length[keep]
+    tangent = edge / length[:, None]
+    h = np.abs(a[:, 0] * tangent[:, 1] - a[:, 1] * tangent[:, 0])
+    s1, s2 = np.einsum("ij,ij->i", a, tangent), np.einsum("ij,ij->i", b, tangent)
+    safe = np.where(h > 0, h, 1.0)
+
+    def F(t):
+        return t * np.sqrt(1.0 + t * t) + np.arcsinh(t)
+
+    moment = np.where(h > 0, safe**3 / 6.0 * (F(s2 / safe) - F(s1 / safe)), 0.0)
+    return area, float(moment.sum() / area), centroid

@@ -57,6 +57,7 @@ floats, JSON-serialisable):
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 
 import trimesh
 
@@ -75,6 +76,7 @@ from .ducks import (
     duck,
     pybullet_duck,
 )
+from .household import household_names, household_object
 
 __all__ = ["BUILTIN_OBJECTS", "DEFAULT_FACES", "PYBULLET_DUCK_SCALE_MM",
            "PybulletNotInstalledError", "builtin_names", "builtin_object", "duck",
@@ -88,11 +90,17 @@ _GENERATORS: dict[str, Callable[..., trimesh.Trimesh]] = {
     "pet_bottle": pet_bottle,
 }
 
-#: Registry of built-in objects, name -> function returning a ``trimesh.Trimesh`` in mm.
-#: ``"pybullet_duck"`` is present only when ``pybullet_data`` is importable.
+#: Registry of built-in objects, name -> function returning a ``trimesh.Trimesh`` in mm:
+#: the paper's look-alikes, pybullet's duck, then the household set
+#: (:mod:`softgrasp.objects.household`). The pybullet ones are present only when
+#: ``pybullet_data`` is importable.
 BUILTIN_OBJECTS: dict[str, Callable[..., trimesh.Trimesh]] = dict(_GENERATORS)
 if _pybullet_data_available():
     BUILTIN_OBJECTS["pybullet_duck"] = pybullet_duck
+for _name in household_names():
+    BUILTIN_OBJECTS[_name] = partial(household_object, _name)
+FIXED_MESHES = ("pybullet_duck", *household_names())
+"""Built-in objects with a fixed resolution (``faces`` must be None)."""
 
 
 def builtin_names() -> tuple[str, ...]:
@@ -108,8 +116,8 @@ def builtin_object(name: str, faces: int | None = None) -> trimesh.Trimesh:
     name : str
         One of :func:`builtin_names`.
     faces : int or None
-        Approximate face count for the generated objects (default 8000). ``pybullet_duck``
-        has a fixed resolution and accepts only None.
+        Approximate face count for the generated paper objects (default 8000). The fixed
+        meshes (:data:`FIXED_MESHES`: pybullet's duck, the household set) accept only None.
 
     Raises
     ------
@@ -120,12 +128,12 @@ def builtin_object(name: str, faces: int | None = None) -> trimesh.Trimesh:
         raise ValueError(
             f"unknown built-in object {name!r}; valid names: {', '.join(builtin_names())}"
         )
-    if name == "pybullet_duck":
+    if name in FIXED_MESHES:
         if faces is not None:
             raise ValueError(
-                f"faces must be None for 'pybullet_duck' (fixed resolution), got {faces!r}"
+                f"faces must be None for {name!r} (fixed resolution), got {faces!r}"
             )
-        return pybullet_duck()
+        return BUILTIN_OBJECTS[name]()
     if faces is None:
         return BUILTIN_OBJECTS[name]()
     return BUILTIN_OBJECTS[name](faces=faces)

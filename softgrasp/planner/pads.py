@@ -29,11 +29,14 @@ from ..contact import (
     Pad,
     contact_patch,
     eccentricity_ellipse,
+    eccentricity_polygon,
+    eccentricity_rectangle,
     eccentricity_strip,
     quadric_contact_patch,
 )
 from ..gripper import Gripper
 from ..postures import Posture
+from ..postures.plane_pairs import PLANE_PAIR, clip_convex, polygon_area_centroid
 from ..shapes import ELLIPTIC_CYLINDER
 from ..surface import Surface
 from .results import ContactResult, QuadricContact
@@ -66,9 +69,45 @@ def planned_contacts(posture: Posture, gripper: Gripper) -> tuple:
                  for pad in initial_pads(posture, gripper))
 
 
+def flat_contact(pad: Pad, face_points: np.ndarray) -> QuadricContact:
+    """A flat pad pressed flat on a flat face: the pad clipped to the face's outline
+    (its points' convex hull, seen along the pad normal), under uniform pressure.
+
+    ``"rectangle"`` when the whole pad lies on the face (``e_n`` by
+    :func:`softgrasp.contact.eccentricity_rectangle`), else ``"polygon"`` (the clipped
+    outline, :func:`softgrasp.contact.eccentricity_polygon`); no patch when they miss.
+    """
+    half_w, half_h = 0.5 * pad.width, 0.5 * pad.height
+    rectangle = np.array([[-half_w, -half_h], [half_w, -half_h], [half_w, half_h],
+                          [-half_w, half_h]])
+    hull = _outline(pad.to_pad(face_points)[:, :2])
+    clipped = rectangle if hull is None else clip_convex(rectangle, hull)
+    area = polygon_area_centroid(clipped)[0] if len(clipped) >= 3 else 0.0
+    if area >= (1.0 - 1e-9) * pad.width * pad.height:
+        area = pad.width * pad.height
+        return QuadricContact("rectangle", area, None, np.array([half_w, half_h]),
+                              eccentricity_rectangle(half_w, half_h), ciocarlie_en(area))
+    if not area > 0:
+        return QuadricContact("polygon", 0.0, None, None, 0.0, 0.0)
+    area, en, _ = eccentricity_polygon(clipped)
+    return QuadricContact("polygon", area, None, None, en, ciocarlie_en(area))
+
+
+def _outline(points_2d: np.ndarray) -> np.ndarray | None:
+    from scipy.spatial import ConvexHull, QhullError
+
+    try:
+        return points_2d[ConvexHull(points_2d).vertices]
+    except (QhullError, ValueError):
+        return None
+
+
 def quadric_contact(segment: Segment, posture: Posture, pad: Pad, gripper: Gripper,
-                    resolution: int) -> QuadricContact:
-    """The patch on the fitted quadric: closed form where it is exact, else numerical."""
+                    resolution: int, face_points: np.ndarray | None = None) -> QuadricContact:
+    """The patch on the fitted quadric: closed form where it is exact, else numerical; on
+    a plane pair the pad clipped to the face (``face_points``, see :func:`flat_contact`)."""
+    if posture.surface == PLANE_PAIR and face_points is not None:
+        return flat_contact(pad, face_points)
     d = gripper.press_depth
     k_width, k_height = posture.curvatures
     half_w, half_h = 0.5 * gripper.pad_width, 0.5 * gripper.pad_height
@@ -146,7 +185,10 @@ def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: P
     if patch.in_contact:
         seen = surface.seen_fraction(*patch_load_points(patch))
     area = float(patch.area)
-    elliptic = patch.in_contact and not patch.clipped and posture.surface != ELLIPTIC_CYLINDER
+    elliptic = (patch.in_contact and not patch.clipped
+                and posture.surface not in (ELLIPTIC_CYLINDER, PLANE_PAIR))
+    face_points = (surface.element_points(segment.elements) if posture.surface == PLANE_PAIR
+                   else None)
     return ContactResult(
         point=np.asarray(patch.center_of_pressure, dtype=float),
         normal=np.asarray(pad.normal, dtype=float),
@@ -158,6 +200,6 @@ def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: P
         clipped=bool(patch.clipped),
         slide_offset=float(patch.slide_offset),
         seen_fraction=seen,
-        quadric=quadric_contact(segment, posture, pad, gripper, resolution),
+        quadric=quadric_contact(segment, posture, pad, gripper, resolution, face_points),
         patch=patch,
     )

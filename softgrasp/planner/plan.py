@@ -16,21 +16,23 @@ from typing import Any
 import numpy as np
 
 from ..gripper import DEFAULT_GRIPPER, Gripper
-from ..postures import generate_postures
+from ..postures import generate_postures, plane_faces, plane_pair_postures
 from ..segmentation import Segment, Segmentation, decompose
-from ..shapes import GRASPABLE_TYPES
-from ..surface import load_surface
+from ..shapes import GRASPABLE_TYPES, PLANE_TYPE
+from ..surface import Surface, load_surface
 from .results import STATUSES, PlanResult
 from .settings import PlanSettings
 from .stages import Evaluation, evaluate, rank
+from .support import lift_postures
 
 __all__ = ["plan", "select_targets"]
 
 
 def select_targets(segments: Sequence[Segment], targets: Iterable[int] | None = None) -> list:
-    """The regions to plan on: every ellipsoid and elliptic cylinder, or the ids given."""
+    """The regions to plan on: every ellipsoid, elliptic cylinder and plane (planes grasped
+    in pairs), or the ids given."""
     if targets is None:
-        return [s for s in segments if s.type in GRASPABLE_TYPES]
+        return [s for s in segments if s.type in GRASPABLE_TYPES or s.type == PLANE_TYPE]
     ids = []
     for t in targets:
         if isinstance(t, bool) or not isinstance(t, int | np.integer) or not (
@@ -50,6 +52,23 @@ def _gripper(gripper: Gripper | None, mu: float | None, depth: float | None) -> 
     if depth is not None:
         changes["press_depth"] = depth
     return gripper.replace(**changes) if changes else gripper
+
+
+def all_postures(surface: Surface, segments: Sequence[Segment], chosen: Sequence[Segment],
+                 gripper: Gripper, settings: PlanSettings) -> tuple[list, tuple]:
+    """The postures on the chosen quadric regions and on every plane pair with a chosen
+    plane; and the ids of the regions they are on."""
+    postures = generate_postures(chosen, settings.pad_swaps)
+    normals = surface.element_normals()
+    faces = plane_faces(segments, lambda s: surface.element_points(s.elements),
+                        lambda s: normals[s.elements].mean(axis=0))
+    chosen_ids = {s.id for s in chosen}
+    pairs = [p for p in plane_pair_postures(faces, gripper.max_opening, gripper.pad_width,
+                                            gripper.pad_height)
+             if p.segment_id in chosen_ids or p.partner_id in chosen_ids]
+    ids = [s.id for s in chosen if s.type in GRASPABLE_TYPES]
+    ids += [i for p in pairs for i in (p.segment_id, p.partner_id)]
+    return postures + pairs, tuple(dict.fromkeys(ids))
 
 
 def _summary(candidates, n_targets: int) -> str:
@@ -118,8 +137,7 @@ def plan(
     surface = segmentation.surface
     segments = segmentation.segments
     chosen = select_targets(segments, targets)
-    postures = generate_postures(chosen, settings.pad_swaps)
-    target_ids = tuple(s.id for s in chosen if s.type in GRASPABLE_TYPES)
+    postures, target_ids = all_postures(surface, segments, chosen, gripper, settings)
 
     support = settings.support_plane(surface.points)
     t0 = time.perf_counter()
@@ -128,13 +146,15 @@ def plan(
     if not postures:
         kinds = sorted({s.type for s in segments})
         message = (f"no graspable region: the decomposition found {len(segments)} regions "
-                   f"({', '.join(kinds)}) but no ellipsoid or elliptic cylinder"
+                   f"({', '.join(kinds)}) but no ellipsoid, elliptic cylinder or pair of "
+                   f"opposite flat faces within the gripper's opening"
                    + (" among the targets" if targets is not None else "")
                    + "; nothing to plan")
         timings["total"] = time.perf_counter() - start
         return PlanResult(segmentation, gripper, settings, props, [], [], target_ids, message,
                           timings, support)
 
+    postures = lift_postures(postures, gripper, support, settings.support_clearance)
     ev = Evaluation(surface, segments, gripper, settings, props, support)
     candidates, ranked = rank(evaluate(ev, postures, progress))
     timings.update(ev.timings)

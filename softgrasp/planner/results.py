@@ -149,9 +149,10 @@ class Candidate:
     rank : int or None
         1 for the best ``ok`` candidate; None unless ``ok``.
     segment_id : int
-        The region the posture was generated on.
+        The region the posture was generated on (a plane pair's face under finger 1).
     surface : str
-        The region's type (``"ellipsoid"``, ``"elliptic_cylinder"``).
+        The region's type (``"ellipsoid"``, ``"elliptic_cylinder"``), or ``"plane_pair"``
+        for two opposite flat faces.
     status : str
         One of :data:`STATUSES`.
     reason : str
@@ -177,6 +178,8 @@ class Candidate:
     flags : tuple of str
         Warnings that do not change the status: ``"unseen_contact"`` when a pad's patch
         lies mostly on surface no point of the cloud observed.
+    partner_id : int or None
+        A plane pair's face under finger 2; None on quadric regions.
     posture : Posture or None
         The posture the candidate came from (in memory only).
     boxes : list
@@ -200,6 +203,7 @@ class Candidate:
     contacts: tuple[ContactResult, ...] = quantity("1", default=())
     quality: GraspQuality | None = quantity("1", default=None, nulls=True)
     flags: tuple = quantity("1", default=())
+    partner_id: int | None = quantity("1", default=None)
     posture: Posture | None = quantity("1", default=None, serialize=False)
     boxes: list = quantity("1", default_factory=list, serialize=False)
 

@@ -41,6 +41,10 @@ class PlanSettings:
         Also plan each grasp with the closing direction reversed, which only swaps the two
         identical fingers: the paper's 24 postures per region instead of the 12 distinct
         grasps.
+    support_clearance : float
+        A posture whose gripper would pass below the support is lifted in the plane of
+        the pads until it clears it by this much, m, while the contact stays on the pads
+        (:mod:`softgrasp.planner.support`).
     support : {'auto', 'none'} or (4,) tuple
         The support plane the object rests on; no gripper body may pass below it.
         ``"auto"``: the plane through the object's lowest point along ``gravity``,
@@ -70,6 +74,10 @@ class PlanSettings:
         False, kind="bool", sweep="planner",
         doc="also plan each grasp with the fingers swapped (the paper's "
         "24 postures per region; the same physical grasp twice)")
+    support_clearance: float = parameter(
+        0.002, unit="length", minimum=0.0, sweep="planner",
+        doc="how far above the support a posture is lifted when its gripper would reach "
+        "below it")
     support: str | tuple = parameter(
         "auto", kind="plane", unit="length", choices=SUPPORT_MODES, sweep="planner",
         doc="the table: 'auto' (the plane under the object's lowest point along gravity), "

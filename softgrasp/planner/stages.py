@@ -103,7 +103,8 @@ def _candidate(index: int, posture: Posture, status: str, reason: str, **fields)
                      approach=posture.approach.copy(), closing=posture.closing.copy(),
                      height=float(posture.height),
                      opening=float(fields.pop("opening", posture.opening)),
-                     curvatures=posture.curvatures, posture=posture, **fields)
+                     curvatures=posture.curvatures, partner_id=posture.partner_id,
+                     posture=posture, **fields)
 
 
 def geometric_filter(postures: Sequence[Posture], members: Iterable[int],
@@ -137,9 +138,10 @@ def place_pads(ev: Evaluation, segment: Segment, first: Posture) -> PadPlacement
     """Slide both pads of ``first`` onto the surface and press them (the patches)."""
     g = ev.gripper
     t0 = time.perf_counter()
-    contacts = tuple(surface_contact(ev.surface, segment, first, pad, g,
-                                     ev.settings.resolution)
-                     for pad in initial_pads(first, g))
+    # A plane pair's second pad presses its own face.
+    segments = (segment, segment if first.partner_id is None else ev.segments[first.partner_id])
+    contacts = tuple(surface_contact(ev.surface, own, first, pad, g, ev.settings.resolution)
+                     for own, pad in zip(segments, initial_pads(first, g), strict=True))
     ev.timings["patches"] += time.perf_counter() - t0
     if not all(ct.in_contact for ct in contacts):
         missing = [i + 1 for i, ct in enumerate(contacts) if not ct.in_contact]

@@ -40,6 +40,7 @@ import tomllib
 from dataclasses import dataclass, field
 
 from ..gripper import DEFAULT_GRIPPER, GripperError, load_gripper
+from ..objects import FIXED_MESHES
 from ..planner import PlanSettings
 from ..segmentation import DecompositionSettings
 from ..units import unit_scale
@@ -226,8 +227,9 @@ def parse_config(data: dict, base_dir: str = ".", source: str = "<config>",
     if faces_set and file_objects:
         raise ConfigError(f"{source}: 'object.faces' applies to generated built-in objects "
                           f"only, but the objects include the file {file_objects[0]!r}")
-    if faces_set and "pybullet_duck" in [o.name for o in objects]:
-        raise ConfigError(f"{source}: 'object.faces' cannot be set for 'pybullet_duck' "
+    fixed_meshes = [o.name for o in objects if o.name in FIXED_MESHES]
+    if faces_set and fixed_meshes:
+        raise ConfigError(f"{source}: 'object.faces' cannot be set for {fixed_meshes[0]!r} "
                           "(a fixed mesh)")
     config = SweepConfig(source, objects, units, seed, fixed, grid, tuple(points), base,
                          candidates, data, text)

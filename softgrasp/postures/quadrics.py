@@ -36,10 +36,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .shapes import ELLIPSOID, ELLIPTIC_CYLINDER, GRASPABLE_TYPES
+from ..shapes import ELLIPSOID, ELLIPTIC_CYLINDER, GRASPABLE_TYPES
 
 if TYPE_CHECKING:
-    from .segmentation import Segment
+    from ..segmentation import Segment
 
 __all__ = ["GRASPABLE_TYPES", "Posture", "postures_for_segment", "generate_postures"]
 CYLINDER_HEIGHTS = (0.0, 0.25, -0.25)  # fractions of l: middle, upper, lower (Sec. V-B)
@@ -53,14 +53,15 @@ class Posture:
     ----------
     segment_id : int
     surface : str
-        ``"ellipsoid"`` or ``"elliptic_cylinder"``.
+        ``"ellipsoid"``, ``"elliptic_cylinder"`` or ``"plane_pair"``.
     position : (3,) ndarray
         Grasp centre on the quadric's axis (or centre), m; the pads start on the quadric
         at ``position ± half_width · closing``.
     approach, closing : (3,) ndarray
         Orthogonal unit vectors; ``across = approach x closing`` completes the frame.
     approach_axis, closing_axis : int
-        Indices into the region's ``axes`` (0..2).
+        Indices into the region's ``axes`` (0..2); for a plane pair, the approach's index
+        among the overlap's four in-plane directions, and -1.
     height : float
         Offset of ``position`` along the generatrix from the region's middle, m (0 for
         ellipsoids).
@@ -69,7 +70,9 @@ class Posture:
     curvatures : (2,) ndarray
         Principal curvatures (1/m) of the quadric at the contact (the tip of the closing
         axis) along ``across`` (the pad width) and ``approach`` (the pad height); 0 along
-        a cylinder's generatrix.
+        a cylinder's generatrix and on planes.
+    partner_id : int or None
+        A plane pair's second plane (finger 2's face); None on quadric regions.
     """
 
     segment_id: int
@@ -82,6 +85,7 @@ class Posture:
     height: float
     half_width: float
     curvatures: np.ndarray
+    partner_id: int | None = None
 
     @property
     def across(self) -> np.ndarray:
@@ -96,10 +100,12 @@ class Posture:
     def geometry_key(self) -> tuple:
         """Postures with equal keys put the two pads on the same patches.
 
-        Flipping the approach sign or turning the closing direction by 180 degrees moves
-        no pad (the fingers swap), so only the palm and finger bodies differ.
+        On a quadric, flipping the approach sign or turning the closing direction by 180
+        degrees moves no pad (the fingers swap), so only the palm and finger bodies
+        differ. A plane pair's pads sit where each approach direction reaches in, so its
+        postures share nothing.
         """
-        return (self.segment_id, self.approach_axis, self.closing_axis,
+        return (self.segment_id, self.partner_id, self.approach_axis, self.closing_axis,
                 round(self.height, 12))
 
 
