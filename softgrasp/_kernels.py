@@ -369,9 +369,9 @@ def fit_moments(M, V, area, rank_tol=RANK_TOL, exact=True):
         Rank-≤2 test for rejecting plane-pair solutions.
     exact : bool
         True: dense eigen-decomposition of the reduced pencil (LAPACK). False: inverse
-        iteration with deflation, several times faster, used for the clustering's merge
-        costs; it gives the same error wherever the smallest eigenvalue is separated
-        from the next, and an equally small Rayleigh quotient where it is not.
+        iteration with deflation; it gives the same error wherever the smallest eigenvalue
+        is separated from the next, and an equally small Rayleigh quotient, which depends
+        on rounding, where it is not (the clustering's merge costs use the dense solve).
 
     Returns
     -------
@@ -517,11 +517,24 @@ def _merge_error(i, j, area, centroid, M, V, rank_tol):
     _add_shifted(Vu, V[i], centroid[i] - c)
     _add_shifted(Mj, M[j], centroid[j] - c)
     _add_shifted(Vj, V[j], centroid[j] - c)
-    _, lam, _, coef = fit_moments(Mu + Mj, Vu + Vj, a, rank_tol, False)
+    # The dense solve: inverse iteration's Rayleigh quotient depends on rounding where the
+    # smallest eigenvalues nearly coincide (small clusters), which made the merge order,
+    # and so the regions, change when a mesh was turned; the dense solve is no slower here.
+    _, lam, _, coef = fit_moments(Mu + Mj, Vu + Vj, a, rank_tol, True)
     grad2 = _quad(Vj, coef)
     if grad2 > 0.0:
         lam = max(lam, _quad(Mj, coef) / grad2)
     return lam
+
+
+@njit(cache=True)
+def _quantized(x):
+    """``x`` to 9 significant digits: merge order is decided by values, not by the last
+    bits that rounding leaves in them (a mesh turned in space gives the same order)."""
+    if not (x > 0.0) or not np.isfinite(x):
+        return x
+    step = 10.0 ** (np.floor(np.log10(x)) - 8.0)
+    return np.round(x / step) * step
 
 
 @njit(cache=True)
@@ -665,7 +678,7 @@ def init_state(n_faces, edge_a, edge_b, edge_len, area, perimeter, floor, shape_
         if i == j:
             continue
         hk[size] = floor
-        ht[size] = _tie_key(i, j, edge_len[e], area, perimeter, shape_weight)
+        ht[size] = _quantized(_tie_key(i, j, edge_len[e], area, perimeter, shape_weight))
         hl[size] = NOT_EVALUATED
         hi[size] = min(i, j)
         hj[size] = max(i, j)
@@ -708,7 +721,7 @@ def run(hk, ht, hl, hi, hj, pool_n, pool_b, start, count, parent, stamp, slot,
             lam = _merge_error(i, j, area, centroid, M, V, rank_tol)
             counters[1] += 1
             if lam > floor:
-                hk[0] = lam
+                hk[0] = _quantized(lam)
                 hl[0] = lam
                 _sift_down(hk, ht, hl, hi, hj, 0, size)
                 continue
@@ -779,7 +792,8 @@ def run(hk, ht, hl, hi, hj, pool_n, pool_b, start, count, parent, stamp, slot,
         for e in range(base, base + n_new):
             n = pool_n[e]
             hk[size] = floor
-            ht[size] = _tie_key(new, n, pool_b[e], area, perimeter, shape_weight)
+            ht[size] = _quantized(_tie_key(new, n, pool_b[e], area, perimeter,
+                                           shape_weight))
             hl[size] = NOT_EVALUATED
             hi[size] = new
             hj[size] = n

@@ -54,7 +54,9 @@ def _surface_artists(ax, result: PlanResult, candidate: Candidate, color, view):
     k = 1.0 / surface.scale
     corners = surface.element_corners() * k
     element_colors = np.tile([0.82, 0.82, 0.8, 1.0], (len(corners), 1))
-    element_colors[result.segmentation.labels == candidate.segment_id] = color
+    for sid in (candidate.segment_id, candidate.partner_id):
+        if sid is not None:  # a region of any hierarchy level, by its elements
+            element_colors[result.segmentation.segments[sid].elements] = color
     light = view + np.array([0.2, 0.0, 0.6])
     light /= np.linalg.norm(light)
     shade = 0.45 + 0.55 * np.clip(surface.element_normals() @ light, 0, 1)

@@ -40,16 +40,18 @@ from .quadric import (
     transform_coefficients,
 )
 from .shapes import ELLIPTIC_CYLINDER, GRASPABLE_TYPES, PLANE_TYPE
-from .surface import Surface, SurfaceGraph, load_surface
+from .surface import Surface, SurfaceGraph, load_surface, object_radius
 from .units import quantity
 
 __all__ = ["DEFAULT_RELATIVE_THRESHOLD", "DecompositionSettings", "MergeTree", "Segment",
-           "Segmentation", "build_merge_tree", "decompose", "default_threshold"]
+           "Segmentation", "build_merge_tree", "decompose", "default_threshold",
+           "hierarchy_segments"]
 
 DEFAULT_RELATIVE_THRESHOLD = 5e-3
-"""Default threshold as an RMS distance relative to the object's half-diagonal."""
+"""Default threshold as an RMS distance relative to the object's radius (the largest
+distance of a point from the points' mean: :func:`softgrasp.surface.object_radius`)."""
 ERROR_FLOOR = 1e-12
-"""Fit errors below this (normalised units², i.e. 1e-6 of the half-diagonal) are ties."""
+"""Fit errors below this (normalised units², i.e. 1e-6 of the radius) are ties."""
 
 
 @dataclass(frozen=True)
@@ -59,7 +61,7 @@ class DecompositionSettings:
     threshold: float | None = parameter(
         None, unit="area", minimum=0.0, strict=True, optional=True, sweep="decomposition",
         doc="largest fit error of a merge, mean squared distance (default: (0.005 "
-        "half-diagonal)^2)")
+        "radius)^2)")
     shape_weight: float = parameter(1.0, minimum=0.0, sweep="decomposition",
                                     doc="compactness weight of tied merges")
     tie_tolerance: float = parameter(
@@ -113,6 +115,11 @@ class Segment:
     extent : (3,) array
         Length of the region along each axis, m (for a cylinder the last entry is the
         length l between its end faces).
+    level : int
+        0 for a region of the segmentation itself; ``k`` for one read from the merge tree
+        at a coarser level (:func:`hierarchy_segments`).
+    node : int
+        The region's node in the merge tree.
     """
 
     id: int = quantity("1")
@@ -128,6 +135,8 @@ class Segment:
     elements: np.ndarray = quantity("1", serialize=False)
     coefficients: np.ndarray = quantity("1")
     extent: np.ndarray = quantity("length")
+    level: int = quantity("1", default=0)
+    node: int = quantity("1", default=-1, serialize=False)
 
     @property
     def is_graspable_type(self) -> bool:
@@ -228,11 +237,38 @@ class Segmentation:
         return [s for s in self.segments if s.type == kind]
 
 
+def hierarchy_segments(segmentation: Segmentation, levels: int, kinds: tuple,
+                       factor: float = 2.0) -> list:
+    """Regions of coarser levels of the merge tree that the segmentation does not have.
+
+    Level ``k`` (1 .. ``levels`` - 1) cuts the tree at an RMS error ``factor**k`` times the
+    segmentation's; its regions of the given ``kinds`` that are not already regions of a
+    finer level are returned, with ids after the segmentation's own and ``level = k``.
+    A faceted cylinder that the default splits into flat facets comes out whole a level or
+    two up; nothing needs tuning.
+    """
+    seen = {s.node for s in segmentation.segments}
+    out: list = []
+    for k in range(1, levels):
+        t = segmentation.threshold * factor ** (2 * k)
+        if t > segmentation.tree.threshold:
+            break
+        coarser = segments_from_tree(segmentation.surface, segmentation.tree, t,
+                                     segmentation.settings)
+        for s in coarser.segments:
+            if s.type in kinds and s.node not in seen:
+                seen.add(s.node)
+                out.append(dataclasses.replace(s, id=len(segmentation.segments) + len(out),
+                                               level=k))
+    return out
+
+
 def default_threshold(surface: Surface) -> float:
-    """The default decomposition threshold of a surface, m²: ``(5e-3 · half-diagonal)²``
-    of its points' bounding box, and at least the surface's noise floor."""
-    half_diagonal = 0.5 * float(np.linalg.norm(np.ptp(surface.points, axis=0)))
-    return max((DEFAULT_RELATIVE_THRESHOLD * half_diagonal) ** 2, surface.threshold_floor)
+    """The default decomposition threshold of a surface, m²: ``(5e-3 · radius)²`` with the
+    radius of :func:`softgrasp.surface.object_radius` (the same however the object is
+    turned or moved), and at least the surface's noise floor."""
+    _, radius = object_radius(surface.points)
+    return max((DEFAULT_RELATIVE_THRESHOLD * radius) ** 2, surface.threshold_floor)
 
 
 @dataclass
@@ -423,6 +459,7 @@ def _fit_segment(sid, node, elements, surface: Surface, tree: MergeTree,
         shape = _plane_shape(points)
     else:
         shape = classify_quadric(coefficients, points, flat_tol=settings.flat_tol)
+    shape = _settle_round_axes(shape, points)
     if shape.type == PLANE_TYPE:
         # A plane's own fit: the coefficients of its plane, not of the quadric.
         n = shape.axes[0]
@@ -434,8 +471,50 @@ def _fit_segment(sid, node, elements, surface: Surface, tree: MergeTree,
         semi_axes=shape.semi_axes, tip_curvatures=principal_curvatures_at_tips(shape),
         area=float(tree.node_area[node] * s**2), fit_error=float(err * s**2),
         plane_error=float(plane_err * s**2), element_count=int(len(elements)),
-        elements=elements, coefficients=coefficients, extent=extent,
+        elements=elements, coefficients=coefficients, extent=extent, node=int(node),
     )
+
+
+ROUND_TOL = 0.02
+"""Two semi-axes within this relative difference make a round cross-section."""
+
+
+def _settle_round_axes(shape: QuadricShape, points: np.ndarray) -> QuadricShape:
+    """Fix the arbitrary frame of a round cross-section to the region's own points.
+
+    Where two semi-axes are equal (a spheroid, a circular cylinder) any pair of
+    perpendicular directions between them is a principal frame, and the eigen-solver's
+    choice depends on rounding: postures on a faceted round region would land on facets
+    or on edges depending on how the mesh is turned. The pair is turned so that the first
+    points at the region's point farthest from the third axis (a vertex, on a faceted
+    region), which moves with the object.
+    """
+    if shape.type not in GRASPABLE_TYPES:
+        return shape
+    semi = shape.semi_axes
+    pairs = [(0, 1)] if shape.type == ELLIPTIC_CYLINDER else [(0, 1), (1, 2)]
+    for i, j in pairs:
+        if not (np.isfinite(semi[i]) and np.isfinite(semi[j])):
+            continue
+        if abs(semi[j] - semi[i]) > ROUND_TOL * max(semi[i], semi[j]):
+            continue
+        plane = shape.axes[[i, j]]
+        local = (points - shape.center) @ plane.T
+        radius2 = np.sum(local**2, axis=1)
+        # The first of the farthest (by the points' order, which moves with the mesh):
+        # on a regular polygon every vertex is as far, and rounding must not choose.
+        far = local[int(np.flatnonzero(radius2 >= radius2.max() * (1 - 1e-9))[0])]
+        if not np.linalg.norm(far) > 0:
+            continue
+        first = far @ plane / np.linalg.norm(far)
+        k = 3 - i - j
+        axes = shape.axes.copy()
+        axes[i] = first
+        axes[j] = np.cross(axes[k], first) if (k - i) % 3 == 2 else np.cross(first, axes[k])
+        if np.linalg.det(axes) < 0:
+            axes[j] = -axes[j]
+        return dataclasses.replace(shape, axes=axes)
+    return shape
 
 
 def _plane_shape(points: np.ndarray) -> QuadricShape:

@@ -59,7 +59,7 @@ def test_a_seam_under_the_pads_is_not_a_collision():
     v[:, 2] *= np.where(v[:, 2] > 0, 40.0 / 30.0, 1.0)
     lemon = trimesh.Trimesh(v, sphere.faces, process=False)
     result = plan(lemon, units="mm", settings=PlanSettings(support="none"))
-    assert len(result.segmentation.by_type("ellipsoid")) == 2
+    assert len([s for s in result.segmentation.by_type("ellipsoid") if s.level == 0]) == 2
     straddling = [c for c in result.candidates if abs(c.closing[2]) < 0.1
                   and abs(c.position[2]) < 0.005 and c.status not in ("too_wide",
                                                                        "too_sharp")]

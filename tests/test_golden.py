@@ -7,6 +7,7 @@ Timings are left out (they are measurements, not results).
 
 from __future__ import annotations
 
+import functools
 import gzip
 import json
 import math
@@ -27,8 +28,10 @@ def golden_cases() -> list:
     return [*builtin_names(), CLOUD]
 
 
+@functools.cache
 def golden_document(name: str) -> dict:
-    """The plan document of one golden case, as plain JSON data."""
+    """The plan document of one golden case, as plain JSON data (computed once per run;
+    ``tests/test_real_objects.py`` reads the same documents)."""
     from softgrasp.plan_json import plan_to_dict
     from softgrasp.planner import plan
     from softgrasp.surface import CloudSettings

@@ -112,3 +112,22 @@ def test_a_low_object_is_lifted_into_the_pads_and_stays_above_the_table():
     assert lowest >= -1e-9  # no body below the table (z = 0)
     floating = plan(result.segmentation, settings=PlanSettings(support="none"))
     assert floating.counts()["ok"] >= result.counts()["ok"]
+
+
+def test_every_candidate_is_evaluated_with_its_own_pads():
+    """Postures that share pads are evaluated once; a lifted posture has pads of its own
+    (they were once shared by their region, axes and height alone)."""
+    from softgrasp.planner.pads import _mesh_patch, initial_pads
+
+    result = plan("pybullet_duck")
+    for c in result.ranked:
+        for contact, pad in zip(c.contacts, initial_pads(c.posture, result.gripper),
+                                strict=True):
+            # The same pad, its width axis either way (postures approaching from the two
+            # sides share their pads and differ only in that sign).
+            areas = [_mesh_patch(result.surface.mesh,
+                                 Pad(pad.center, pad.normal, sign * pad.width_axis,
+                                     pad.width, pad.height),
+                                 result.gripper, result.settings.resolution).area
+                     for sign in (1.0, -1.0)]
+            assert min(abs(contact.area - a) for a in areas) <= 1e-9 * contact.area, c.index

@@ -132,7 +132,12 @@ def test_the_scene_has_only_the_two_pad_pairs():
 def ball_plan(tmp_path_factory):
     folder = tmp_path_factory.mktemp("ball")
     path = folder / "ball.stl"
-    trimesh.creation.icosphere(subdivisions=3, radius=15.0).export(path)
+    ball = trimesh.creation.icosphere(subdivisions=3, radius=15.0)
+    # A distinct long axis tilted 35 degrees from vertical: the closing along it carries
+    # most of the weight along the pads' axis and the rest by friction.
+    ball.vertices[:, 2] *= 1.1
+    ball.apply_transform(trimesh.transformations.rotation_matrix(0.61, [1, 0, 0]))
+    ball.export(path)
     result = plan(str(path), units="mm", settings=PlanSettings(support="none"))
     out = folder / "ball_plan.json"
     write_json(plan_to_dict(result), str(out))
@@ -141,11 +146,12 @@ def ball_plan(tmp_path_factory):
 
 def test_grip_holds_at_1_1_and_slips_at_0_9_on_a_planned_ball(ball_plan):
     result, _ = ball_plan
-    report = simulate_plan(result, 1, test="grip", pieces="probe")
+    # A grasp whose axis is nearly vertical: the pads' forces differ by the weight along it.
+    vertical = next(c for c in result.ranked if abs(c.closing[2]) > 0.75)
+    report = simulate_plan(result, vertical.rank, test="grip", pieces="probe")
     grip = report.tests[0]
     assert grip.test == "grip" and grip.held_at_1_1 and grip.slipped_at_0_9
     assert grip.ratio == pytest.approx(1.0, abs=0.01)
-    # This grasp's axis is nearly vertical: the pads' forces differ by the weight along it.
     assert abs(grip.details["closing_weight_N"]) > 0.5 * result.object.mass * G
     assert grip.details["min_grip_force_is"] == "max_normal"
 
@@ -153,11 +159,12 @@ def test_grip_holds_at_1_1_and_slips_at_0_9_on_a_planned_ball(ball_plan):
 def test_a_plan_whose_grip_force_is_the_mean_pad_force_is_read_so(ball_plan):
     result, path = ball_plan
     data = json.loads(path.read_text())
-    candidate = next(c for c in data["candidates"] if c["rank"] == 1)
-    report = simulate_plan(data, 1, test="grip", pieces="probe")
+    rank = next(c.rank for c in result.ranked if abs(c.closing[2]) > 0.75)
+    candidate = next(c for c in data["candidates"] if c["rank"] == rank)
+    report = simulate_plan(data, rank, test="grip", pieces="probe")
     weight_along = report.tests[0].details["closing_weight_N"]
     candidate["quality"]["min_grip_force"] -= 0.5 * abs(weight_along)
-    grip = simulate_plan(data, 1, test="grip", pieces="probe").tests[0]
+    grip = simulate_plan(data, rank, test="grip", pieces="probe").tests[0]
     assert grip.details["min_grip_force_is"] == "mean_normal"
     assert grip.held_at_1_1 and grip.slipped_at_0_9
     assert grip.ratio == pytest.approx(1.0, abs=0.01)

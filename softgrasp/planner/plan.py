@@ -9,6 +9,7 @@ rank them by ``epsilon``. Everything inside is in SI units (m, N, N·m);
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Iterable, Sequence
 from typing import Any
@@ -16,8 +17,8 @@ from typing import Any
 import numpy as np
 
 from ..gripper import DEFAULT_GRIPPER, Gripper
-from ..postures import generate_postures, plane_faces, plane_pair_postures
-from ..segmentation import Segment, Segmentation, decompose
+from ..postures import drop_repeats, generate_postures, plane_faces, plane_pair_postures
+from ..segmentation import Segment, Segmentation, decompose, hierarchy_segments
 from ..shapes import GRASPABLE_TYPES, PLANE_TYPE
 from ..surface import Surface, load_surface
 from .results import STATUSES, PlanResult
@@ -25,7 +26,13 @@ from .settings import PlanSettings
 from .stages import Evaluation, evaluate, rank
 from .support import lift_postures
 
-__all__ = ["plan", "select_targets"]
+__all__ = ["PLANNED_TYPES", "REPEAT_DISTANCE", "all_postures", "plan", "select_targets"]
+
+PLANNED_TYPES = (*GRASPABLE_TYPES, PLANE_TYPE)
+"""Region types postures are generated on (planes in pairs)."""
+REPEAT_DISTANCE = 0.1
+"""Postures whose centres are closer than this fraction of the pad width (and agree in
+direction) are the same grasp."""
 
 
 def select_targets(segments: Sequence[Segment], targets: Iterable[int] | None = None) -> list:
@@ -58,7 +65,7 @@ def all_postures(surface: Surface, segments: Sequence[Segment], chosen: Sequence
                  gripper: Gripper, settings: PlanSettings) -> tuple[list, tuple]:
     """The postures on the chosen quadric regions and on every plane pair with a chosen
     plane; and the ids of the regions they are on."""
-    postures = generate_postures(chosen, settings.pad_swaps)
+    quadric_postures = generate_postures(chosen, settings.pad_swaps)
     normals = surface.element_normals()
     faces = plane_faces(segments, lambda s: surface.element_points(s.elements),
                         lambda s: normals[s.elements].mean(axis=0))
@@ -66,9 +73,27 @@ def all_postures(surface: Surface, segments: Sequence[Segment], chosen: Sequence
     pairs = [p for p in plane_pair_postures(faces, gripper.max_opening, gripper.pad_width,
                                             gripper.pad_height)
              if p.segment_id in chosen_ids or p.partner_id in chosen_ids]
+    postures = drop_repeats(quadric_postures + pairs, REPEAT_DISTANCE * gripper.pad_width,
+                            pad_swaps=settings.pad_swaps)
     ids = [s.id for s in chosen if s.type in GRASPABLE_TYPES]
     ids += [i for p in pairs for i in (p.segment_id, p.partner_id)]
-    return postures + pairs, tuple(dict.fromkeys(ids))
+    used = {p.segment_id for p in postures} | {p.partner_id for p in postures}
+    return postures, tuple(i for i in dict.fromkeys(ids) if i in used)
+
+
+def with_hierarchy(segmentation: Segmentation, levels: int) -> Segmentation:
+    """The segmentation with the plannable regions of ``levels - 1`` coarser cuts of its
+    merge tree appended (:func:`softgrasp.segmentation.hierarchy_segments`)."""
+    extra = hierarchy_segments(segmentation, levels, PLANNED_TYPES)
+    return dataclasses.replace(segmentation, segments=list(segmentation.segments) + extra)
+
+
+def _nothing_to_plan(segments: Sequence[Segment], targeted: bool) -> str:
+    kinds = sorted({s.type for s in segments})
+    return (f"no graspable region: the decomposition found {len(segments)} regions "
+            f"({', '.join(kinds)}) but no ellipsoid, elliptic cylinder or pair of opposite "
+            f"flat faces within the gripper's opening"
+            + (" among the targets" if targeted else "") + "; nothing to plan")
 
 
 def _summary(candidates, n_targets: int) -> str:
@@ -135,6 +160,8 @@ def plan(
     gripper = _gripper(gripper, mu, depth)
     settings = settings or PlanSettings()
     surface = segmentation.surface
+    if targets is None and segmentation.settings.threshold is None:
+        segmentation = with_hierarchy(segmentation, settings.levels)
     segments = segmentation.segments
     chosen = select_targets(segments, targets)
     postures, target_ids = all_postures(surface, segments, chosen, gripper, settings)
@@ -144,15 +171,9 @@ def plan(
     props = surface.mass_properties(settings.density)
     timings["mass_properties"] = time.perf_counter() - t0
     if not postures:
-        kinds = sorted({s.type for s in segments})
-        message = (f"no graspable region: the decomposition found {len(segments)} regions "
-                   f"({', '.join(kinds)}) but no ellipsoid, elliptic cylinder or pair of "
-                   f"opposite flat faces within the gripper's opening"
-                   + (" among the targets" if targets is not None else "")
-                   + "; nothing to plan")
         timings["total"] = time.perf_counter() - start
-        return PlanResult(segmentation, gripper, settings, props, [], [], target_ids, message,
-                          timings, support)
+        return PlanResult(segmentation, gripper, settings, props, [], [], target_ids,
+                          _nothing_to_plan(segments, targets is not None), timings, support)
 
     postures = lift_postures(postures, gripper, support, settings.support_clearance)
     ev = Evaluation(surface, segments, gripper, settings, props, support)

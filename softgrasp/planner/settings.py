@@ -37,6 +37,12 @@ class PlanSettings:
     seam_tolerance : float or None
         How far past the press depth the surface may reach into a pad without counting as
         a collision, m (default: half the press depth).
+    levels : int
+        Levels of the merge tree to generate postures on: the segmentation's own regions
+        and those of ``levels - 1`` coarser cuts, each at twice the RMS fit error of the
+        one below (:func:`softgrasp.segmentation.hierarchy_segments`); the same grasp from
+        two levels is kept once. A decomposition with a given threshold plans on that one
+        level.
     pad_swaps : bool
         Also plan each grasp with the closing direction reversed, which only swaps the two
         identical fingers: the paper's 24 postures per region instead of the 12 distinct
@@ -70,6 +76,10 @@ class PlanSettings:
         None, unit="length", minimum=0.0, optional=True, sweep="planner",
         doc="how far past the press depth the surface may reach into a pad before it "
         "collides (default: half the press depth)")
+    levels: int = parameter(
+        4, kind="int", minimum=1, sweep="planner",
+        doc="levels of the merge tree to plan on, each at twice the RMS error of the one "
+        "below (1: the segmentation's alone; a given threshold fixes one level)")
     pad_swaps: bool = parameter(
         False, kind="bool", sweep="planner",
         doc="also plan each grasp with the fingers swapped (the paper's "

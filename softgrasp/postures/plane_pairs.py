@@ -43,6 +43,8 @@ PLANE_PAIR = "plane_pair"
 ANTIPARALLEL_DEG = 10.0
 MIN_OVERLAP = 0.25
 """Least overlap of two faces, as a fraction of the pad's area."""
+EDGE_MARGIN = 0.1
+"""How far (as a fraction of the pad height) a pad placed near an edge stays inside it."""
 
 
 @dataclass(frozen=True)
@@ -107,14 +109,21 @@ def _hull_2d(points: np.ndarray) -> np.ndarray | None:
 
 
 def clip_convex(subject: np.ndarray, clip: np.ndarray) -> np.ndarray:
-    """The intersection of two convex counter-clockwise polygons (Sutherland-Hodgman)."""
+    """The intersection of two convex counter-clockwise polygons (Sutherland-Hodgman).
+
+    A vertex within a billionth of the polygons' size of a clipping edge counts as on it
+    (inside), so that two copies of one outline, as two opposite faces of a box project,
+    clip to that outline however rounding falls.
+    """
     out = np.asarray(subject, dtype=float)
+    size = float(np.ptp(np.vstack([out, clip]), axis=0).max()) if len(out) else 0.0
     for k in range(len(clip)):
         if len(out) == 0:
             break
         a, b = clip[k], clip[(k + 1) % len(clip)]
-        edge = b - a
+        edge = (b - a) / max(float(np.linalg.norm(b - a)), 1e-300)
         side = edge[0] * (out[:, 1] - a[1]) - edge[1] * (out[:, 0] - a[0])  # > 0: inside
+        side = np.where(side > -1e-9 * size, np.maximum(side, 0.0), side)
         kept = []
         for m in range(len(out)):
             p, q = out[m], out[(m + 1) % len(out)]
@@ -144,10 +153,22 @@ def polygon_area_centroid(polygon: np.ndarray) -> tuple[float, np.ndarray]:
 
 
 def _principal_axes(polygon: np.ndarray, centroid: np.ndarray) -> np.ndarray:
-    """(2, 2) rows: the polygon's principal directions (by its vertices' spread),
-    longest first."""
-    spread = polygon - centroid
-    _, vectors = np.linalg.eigh(spread.T @ spread)
+    """(2, 2) rows: the polygon's principal directions (of its area's second moments),
+    longest first. A polygon without a longer direction (a square, a regular hexagon)
+    takes its longest edge's: the same four directions however it is turned."""
+    p = polygon - centroid
+    q = np.roll(p, -1, axis=0)
+    cross = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
+    xx = float(np.sum(cross * (p[:, 0] ** 2 + p[:, 0] * q[:, 0] + q[:, 0] ** 2)))
+    yy = float(np.sum(cross * (p[:, 1] ** 2 + p[:, 1] * q[:, 1] + q[:, 1] ** 2)))
+    xy = float(np.sum(cross * (2 * p[:, 0] * p[:, 1] + p[:, 0] * q[:, 1] + q[:, 0] * p[:, 1]
+                               + 2 * q[:, 0] * q[:, 1]))) / 2
+    values, vectors = np.linalg.eigh(np.array([[xx, xy], [xy, yy]]))
+    if values[1] <= 1.02 * values[0]:
+        edges = q - p
+        first = edges[int(np.argmax(np.linalg.norm(edges, axis=1)))]
+        first = first / np.linalg.norm(first)
+        return np.array([first, [-first[1], first[0]]])
     return vectors.T[::-1]
 
 
@@ -191,7 +212,10 @@ def _pair_postures(pair: _Pair, pad_width: float, pad_height: float) -> list:
         approach = direction @ pair.basis
         across_2d = np.array([-direction[1], direction[0]])
         along = pair.overlap @ direction
-        start = min(float(centroid @ direction), float(along.min()) + 0.5 * pad_height)
+        # A pad height in from the entry edge, with a margin: flush with the edge, any
+        # rounding would put part of the pad off the face.
+        start = min(float(centroid @ direction),
+                    float(along.min()) + (0.5 + EDGE_MARGIN) * pad_height)
         width = float(np.ptp(pair.overlap @ across_2d))
         offsets = (0.0, 0.25 * width, -0.25 * width) if width > pad_width else (0.0,)
         for offset in offsets:

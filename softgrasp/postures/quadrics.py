@@ -105,8 +105,9 @@ class Posture:
         differ. A plane pair's pads sit where each approach direction reaches in, so its
         postures share nothing.
         """
+        # The position too: a posture lifted off the table has its own pads.
         return (self.segment_id, self.partner_id, self.approach_axis, self.closing_axis,
-                round(self.height, 12))
+                round(self.height, 12), *np.round(self.position, 9))
 
 
 def _tip_curvature(semi: np.ndarray, tip: int, along: int, surface: str) -> float:

@@ -5,7 +5,14 @@ protocol, :mod:`~softgrasp.surface.mesh` and :mod:`~softgrasp.surface.cloud` for
 implementations, :func:`load_surface` for the one loader.
 """
 
-from .base import Collider, ObjectProperties, Surface, SurfaceError, SurfaceGraph
+from .base import (
+    Collider,
+    ObjectProperties,
+    Surface,
+    SurfaceError,
+    SurfaceGraph,
+    object_radius,
+)
 from .cloud import (
     CLOUD_SUFFIXES,
     MIN_POINTS,
@@ -41,6 +48,7 @@ __all__ = [
     "load_mesh",
     "load_surface",
     "mesh_mass_properties",
+    "object_radius",
     "segment_coverage",
     "write_cloud",
 ]

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike
 from ..units import quantity
 
 __all__ = ["Collider", "ObjectProperties", "Surface", "SurfaceError", "SurfaceGraph",
-           "normalising_frame"]
+           "normalising_frame", "object_radius"]
 
 
 class SurfaceError(ValueError):
@@ -66,10 +66,17 @@ class SurfaceGraph:
         return len(self.area)
 
 
+def object_radius(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """The points' mean and their largest distance from it: a centre and a size that move
+    with the object (no axis-aligned box, so nothing depends on how it is turned)."""
+    points = np.asarray(points, dtype=float)
+    centre = points.mean(axis=0)
+    return centre, float(np.sqrt(np.max(np.sum((points - centre) ** 2, axis=1))))
+
+
 def normalising_frame(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """Bounding-box centre and half-diagonal (the frame every kernel works in)."""
-    origin = 0.5 * (points.min(axis=0) + points.max(axis=0))
-    scale = 0.5 * float(np.linalg.norm(np.ptp(points, axis=0)))
+    """The frame every kernel works in: origin and scale of :func:`object_radius`."""
+    origin, scale = object_radius(points)
     if not scale > 0:
         raise ValueError(f"mesh: all vertices coincide (size {scale!r})")
     return origin, scale
