@@ -14,7 +14,7 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__
-from .units import UNITS_TO_METRES, unit_scale
+from .units import UNITS_TO_METRES, readable_units, unit_scale
 
 
 def _add_units(p: argparse.ArgumentParser) -> None:
@@ -150,13 +150,15 @@ def run_decompose(args: argparse.Namespace) -> int:
 
 def _print_segments(result, limit: int = 12) -> None:
     surface = result.surface
-    u, k = surface.units, 1.0 / surface.scale
-    print(f"{surface.describe()}; threshold {result.threshold * k * k:.4g} {u}^2")
+    u, to_shown = readable_units(surface.units)
+    k = to_shown / surface.scale  # metres to the printed unit
+    print(f"{surface.describe()}; threshold {result.threshold * k * k:.4g} {u}^2 "
+          f"(RMS {math.sqrt(result.threshold) * k:.3g} {u})")
     print(f"{len(result.segments)} regions; lengths in {u}")
     print(f"{'id':>4} {'type':<26} {surface.element_name:>7} {'area':>10} "
           f"{'rms err':>9}  semi-axes")
     for s in result.segments[:limit]:
-        semi = ", ".join("-" if not math.isfinite(v) else f"{v * k:.2f}" for v in s.semi_axes)
+        semi = ", ".join("-" if not math.isfinite(v) else f"{v * k:#.3g}" for v in s.semi_axes)
         print(f"{s.id:>4} {s.type:<26} {s.element_count:>7} {s.area * k * k:>10.4g} "
               f"{s.rms_error * k:>9.3g}  {semi}")
     if len(result.segments) > limit:
@@ -239,14 +241,18 @@ def run_plan(args: argparse.Namespace) -> int:
 
 
 def _print_plan(data: dict, top: int) -> None:
-    u = data["units"]
+    u, to_shown = readable_units(data["units"])
     print(f"{data['source']}: {data['message']}")
+    for warning in data.get("warnings", []):
+        print(f"warning: {warning}", file=sys.stderr)
     ranked = [c for c in data["candidates"] if c["rank"] is not None]
     ranked.sort(key=lambda c: c["rank"])
     if not ranked:
+        for hint in _hints(data):
+            print(f"  try: {hint}")
         return
     print(f"best {min(top, len(ranked))} of {len(ranked)} ok grasps (lengths in {u}, "
-          f"forces in N; torque scale {data['object']['torque_scale']:.4g} {u})")
+          f"forces in N; torque scale {data['object']['torque_scale'] * to_shown:.4g} {u})")
     print(f"{'rank':>4} {'cand':>4} {'region':>6} {'surface':<17} {'epsilon':>8} "
           f"{'ciocarlie':>9} {'fc':>7} {'F_min':>7} {'opening':>8}  approach / closing")
     for c in ranked[:top]:
@@ -256,7 +262,34 @@ def _print_plan(data: dict, top: int) -> None:
             f"{v:+.2f}" for v in c["closing"])
         print(f"{c['rank']:>4} {c['index']:>4} {c['segment_id']:>6} {c['surface']:<17} "
               f"{q['epsilon']:>8.4f} {q['epsilon_ciocarlie']:>9.4f} {q['epsilon_fc']:>7.4f} "
-              f"{force:>7} {c['opening']:>8.2f}  {direction}")
+              f"{force:>7} {c['opening'] * to_shown:>8.4g}  {direction}")
+
+
+def _hints(data: dict) -> list:
+    """What to try when nothing was planned, from the counts by status."""
+    counts, g = data["counts"], data["gripper"]
+    u, to_shown = readable_units(data["units"])
+    hints = []
+    if not data["candidates"]:
+        hints.append("--threshold T (mean squared distance, input units^2) with a larger T for "
+                     "coarser regions; and check --units")
+    if counts.get("too_wide"):
+        hints.append(f"a gripper that opens wider (--gripper FILE; this one opens "
+                     f"{g['max_opening'] * to_shown:.3g} {u})")
+    support = sum("support" in c["collision_parts"] for c in data["candidates"])
+    if support:
+        hints.append(f"--support none: {support} candidates pass below the support plane "
+                     "(the table under the object)")
+    if counts.get("collision", 0) > support:
+        hints.append("a gripper with longer or thinner fingers (--gripper FILE): fingers or "
+                     "palm meet the object")
+    if counts.get("too_sharp"):
+        hints.append(f"a smaller min_contact_radius in the gripper file (now "
+                     f"{g['min_contact_radius'] * to_shown:.3g} {u})")
+    if counts.get("no_contact"):
+        hints.append("check the mesh: pads placed on fitted regions meet no surface (open or "
+                     "broken geometry?)")
+    return hints
 
 
 def add_view(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -14,6 +14,7 @@ import numpy as np
 from .compare import distinct_grasps
 from .planner import Candidate, PlanResult
 from .planner.pads import patch_load_points
+from .units import readable_units
 from .viz import segment_colors
 
 __all__ = ["plot_candidates", "plot_plan"]
@@ -69,8 +70,8 @@ def _surface_artists(ax, result: PlanResult, candidate: Candidate, color, view):
 
 
 def _candidate_title(result: PlanResult, candidate: Candidate, title: str) -> str:
-    k = 1.0 / result.surface.scale
-    u = result.surface.units
+    u, to_readable = readable_units(result.surface.units)
+    k = to_readable / result.surface.scale
     lines = [title, f"#{candidate.index} {candidate.surface.replace('_', ' ')} "
              f"(region {candidate.segment_id}), {candidate.status}"
              + (f", rank {candidate.rank}" if candidate.rank else "")]
@@ -84,8 +85,8 @@ def _candidate_title(result: PlanResult, candidate: Candidate, title: str) -> st
         if contact.in_contact:
             area, en, en_c = (float(v or 0.0) for v in (contact.area, contact.en,
                                                          contact.en_ciocarlie))
-            lines.append(f"pad {i}: A {area * k * k:.1f} {u}²  e_n {en * k:.2f} {u} "
-                         f"(8/15√(A/π) {en_c * k:.2f})")
+            lines.append(f"pad {i}: A {area * k * k:#.3g} {u}²  e_n {en * k:#.3g} {u} "
+                         f"(8/15√(A/π) {en_c * k:#.3g})")
     return "\n".join(lines)
 
 
@@ -125,6 +126,42 @@ def _draw_candidate(ax, result: PlanResult, candidate: Candidate, color, title):
     ax.set_title(_candidate_title(result, candidate, title), fontsize=7.5, loc="left")
 
 
+def _draw_nothing(ax, result: PlanResult, colors) -> None:
+    """The object alone, its regions coloured, titled with why no grasp passed and how
+    many candidates each exclusion took: a blank panel would tell the user nothing."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    surface = result.surface
+    corners = surface.element_corners() / surface.scale
+    element_colors = np.tile([0.82, 0.82, 0.8, 1.0], (len(corners), 1))
+    for segment in result.segmentation.segments:
+        if segment.level == 0:
+            element_colors[segment.elements] = colors[segment.id]
+    view = np.array([1.0, -1.0, 0.6]) / np.linalg.norm([1.0, -1.0, 0.6])
+    shade = 0.45 + 0.55 * np.clip(surface.element_normals() @ view, 0, 1)
+    element_colors[:, :3] *= shade[:, None]
+    if corners.shape[1] == 1:
+        step = max(1, len(corners) // 8000)
+        ax.scatter(*corners[::step, 0].T, c=element_colors[::step], s=1.5, depthshade=False)
+    else:
+        ax.add_collection3d(Poly3DCollection(list(corners), facecolors=list(element_colors),
+                                             edgecolors="none"), autolim=False)
+    lo, hi = corners.reshape(-1, 3).min(axis=0), corners.reshape(-1, 3).max(axis=0)
+    centre, half = (lo + hi) / 2, 0.62 * (hi - lo).max()
+    for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
+        setter(c - half, c + half)
+    ax.set_box_aspect((1, 1, 1))
+    ax.view_init(elev=math.degrees(math.asin(view[2])), azim=-45.0)
+    ax.set_axis_off()
+    counts: dict[str, int] = {}
+    for candidate in result.candidates:
+        counts[candidate.status] = counts.get(candidate.status, 0) + 1
+    tally = ", ".join(f"{n} {status}" for status, n in sorted(counts.items()))
+    ax.set_title(f"{surface.source}: no grasp passed\n{result.message}\n"
+                 f"{len(result.candidates)} candidates: {tally or 'none'}",
+                 fontsize=8, loc="left", wrap=True)
+
+
 def plot_candidates(result: PlanResult, candidates: Iterable[Candidate], path: str,
                     titles: Sequence[str] | None = None,
                     suptitle: str | None = None, columns: int | None = None) -> None:
@@ -158,9 +195,7 @@ def plot_candidates(result: PlanResult, candidates: Iterable[Candidate], path: s
             title = titles[i] if titles else f"candidate {c.index}"
             _draw_candidate(ax, result, c, colors[c.segment_id], title)
         else:
-            ax.set_axis_off()
-            ax.set_title(f"{result.surface.source}: no grasp passed\n{result.message}",
-                         fontsize=8, loc="left", wrap=True)
+            _draw_nothing(ax, result, colors)
     if suptitle:
         fig.suptitle(suptitle, fontsize=10, y=0.995)
     fig.tight_layout(rect=(0, 0, 1, 0.96 if suptitle else 1))
@@ -173,4 +208,4 @@ def plot_plan(result: PlanResult, path: str, top: int = 3) -> None:
     best = distinct_grasps(result.ranked)[:top]
     titles = [f"rank {c.rank}" for c in best]
     plot_candidates(result, best, path, titles=titles,
-                    suptitle=f"{result.surface.source}: {result.message}")
+                    suptitle=f"{result.surface.source}: {result.message}" if best else None)

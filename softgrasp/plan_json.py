@@ -76,6 +76,7 @@ def plan_to_dict(result: PlanResult) -> dict:
         "source": surface.source,
         "mesh": surface.summary(),
         "message": result.message,
+        "warnings": list(result.warnings),
         "gripper": result.gripper.to_dict(s),
         "object": {
             **to_plain(result.object, s),

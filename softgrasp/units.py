@@ -22,8 +22,8 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-__all__ = ["LENGTH_POWERS", "UNITS_TO_METRES", "factor", "quantity", "si_factor",
-           "unit_label", "unit_of", "unit_scale"]
+__all__ = ["LENGTH_POWERS", "UNITS_TO_METRES", "factor", "quantity", "readable_units",
+           "si_factor", "unit_label", "unit_of", "unit_scale"]
 
 UNITS_TO_METRES = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 LENGTH_POWERS = {"length": 1, "area": 2, "volume": 3, "curvature": -1}
@@ -51,6 +51,14 @@ def si_factor(kind: str, metres_per_unit: float) -> float:
     into SI (the inverse of :func:`factor`)."""
     power = LENGTH_POWERS.get(kind, 0)
     return metres_per_unit ** power if power else 1.0
+
+
+def readable_units(units: str) -> tuple[str, float]:
+    """The unit to print lengths in, and the factor from ``units`` to it: millimetres for
+    inputs in m or cm (a 25 mm semi-axis reads 24.9, not 0.02), the input's own otherwise."""
+    if units in ("m", "cm"):
+        return "mm", unit_scale(units) / unit_scale("mm")
+    return units, 1.0
 
 
 def unit_label(kind: str, units: str) -> str:

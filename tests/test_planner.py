@@ -206,15 +206,62 @@ def test_plan_json_fields_units_and_values(ellipsoid_plan):
     assert data["ranking"][0] == next(c["index"] for c in data["candidates"] if c["rank"] == 1)
 
 
-def test_early_statuses_still_report_two_planned_contacts(ellipsoid_segmentation):
+def test_rejected_candidates_still_report_two_contacts(ellipsoid_segmentation):
     narrow = DEFAULT_GRIPPER.replace(max_opening=0.030)
     data = plan_to_dict(plan(ellipsoid_segmentation, gripper=narrow, settings=FLOATING))
     wide = [c for c in data["candidates"] if c["status"] == "too_wide"]
     assert wide
     for c in wide:
+        # Too wide is judged where the pads touch the surface, so the touch is reported
+        # (with its opening, wider than the gripper) but nothing is evaluated on it.
         assert c["rank"] is None and len(c["contacts"]) == 2
-        assert c["contacts"][0]["area"] is None and c["quality"]["epsilon"] is None
+        assert c["quality"]["epsilon"] is None
+        assert c["opening"] > 30.0
         assert len(c["contacts"][0]["point"]) == 3
+        assert "mm apart" in c["reason"]
+
+
+def biconvex_lens(semi=(40.0, 30.0, 50.0), drop=35.0, rings=14, sectors=48):
+    """Two caps of one ellipsoid (mm) cut ``drop`` above its centre, mirrored and welded at
+    the rim: each face is exactly an ellipsoid 2c = 100 mm tall, the lens 2(c - drop)."""
+    a, b, c = semi
+    rim_scale = math.sqrt(1 - (drop / c) ** 2)
+    radius, angle = np.meshgrid(np.linspace(0, 1, rings + 1)[1:],
+                                np.linspace(0, 2 * np.pi, sectors, endpoint=False),
+                                indexing="ij")
+    x = (a * rim_scale * radius * np.cos(angle)).ravel()
+    y = (b * rim_scale * radius * np.sin(angle)).ravel()
+    z = c * np.sqrt(np.clip(1 - (x / a) ** 2 - (y / b) ** 2, 0, None)) - drop
+    top = np.vstack([[0.0, 0.0, c - drop], np.column_stack([x, y, z])])
+
+    def ring(i):
+        return 1 + i * sectors + np.arange(sectors)
+
+    faces = [np.column_stack([np.zeros(sectors, int), ring(0), np.roll(ring(0), -1)])]
+    for i in range(rings - 1):
+        p, q = ring(i), ring(i + 1)
+        faces += [np.column_stack([p, q, np.roll(q, -1)]),
+                  np.column_stack([p, np.roll(q, -1), np.roll(p, -1)])]
+    faces = np.vstack(faces)
+    mirrored = np.arange(len(top)) + len(top)
+    mirrored[ring(rings - 1)] = ring(rings - 1)  # the rim is shared
+    mesh = trimesh.Trimesh(np.vstack([top, top * [1, 1, -1]]),
+                           np.vstack([faces, mirrored[faces][:, ::-1]]))
+    mesh.remove_unreferenced_vertices()
+    return mesh
+
+
+def test_a_fitted_quadric_wider_than_the_gripper_does_not_reject_a_thin_object():
+    lens = biconvex_lens()
+    assert lens.is_watertight and lens.extents[2] == pytest.approx(30.0)
+    segmentation = decompose(lens, units="mm")
+    faces = [s for s in segmentation.segments if s.type == "ellipsoid"]
+    assert len(faces) == 2 and all(2 * s.semi_axes.max() > DEFAULT_GRIPPER.max_opening
+                                   for s in faces)
+    data = plan_to_dict(plan(segmentation, settings=FLOATING))
+    through = [c for c in data["candidates"] if abs(c["closing"][2]) > 0.99]
+    assert through and all(c["status"] == "ok" for c in through)
+    assert all(c["opening"] == pytest.approx(30.0, rel=0.05) for c in through)
 
 
 def test_object_properties_of_an_open_mesh_use_the_surface():

@@ -67,3 +67,21 @@ def test_a_bad_gripper_file_is_one_line_naming_the_field(tmp_path, capsys):
     assert "pad_width" in err and "Traceback" not in err
     assert main(["plan", "snack_bottle", "--top", "0", "--quiet"]) == 2
     assert "--top" in capsys.readouterr().err
+
+
+def test_units_that_make_the_object_implausible_are_warned_with_a_guess(tmp_path, capsys):
+    path = tmp_path / "box.stl"
+    trimesh.creation.box(extents=(60.0, 40.0, 20.0)).export(path)  # millimetres
+    out = tmp_path / "box.json"
+    assert main(["plan", str(path), "--json", str(out), "--figure",
+                 str(tmp_path / "box.png")]) == 0
+    captured = capsys.readouterr()
+    # Read as metres the box is 75 m across: the plan says so and guesses the unit.
+    assert "did you mean --units mm?" in captured.err
+    data = json.loads(out.read_text())
+    assert data["warnings"] and "--units mm" in data["warnings"][0]
+    assert "try:" in captured.out  # nothing planned: what to change is suggested
+    assert (tmp_path / "box.png").stat().st_size > 10_000  # the object, drawn with why
+    assert main(["plan", str(path), "--units", "mm", "--json", str(out), "--force",
+                 "--quiet"]) == 0
+    assert json.loads(out.read_text())["warnings"] == []

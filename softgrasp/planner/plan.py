@@ -10,6 +10,7 @@ rank them by ``epsilon``. Everything inside is in SI units (m, N, N·m);
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from collections.abc import Iterable, Sequence
 from typing import Any
@@ -20,7 +21,8 @@ from ..gripper import DEFAULT_GRIPPER, Gripper
 from ..postures import drop_repeats, generate_postures, plane_faces, plane_pair_postures
 from ..segmentation import Segment, Segmentation, decompose, hierarchy_segments
 from ..shapes import GRASPABLE_TYPES, PLANE_TYPE
-from ..surface import Surface, load_surface
+from ..surface import Surface, load_surface, object_radius
+from ..units import UNITS_TO_METRES
 from .results import STATUSES, PlanResult
 from .settings import PlanSettings
 from .stages import Evaluation, evaluate, rank
@@ -94,6 +96,21 @@ def _nothing_to_plan(segments: Sequence[Segment], targeted: bool) -> str:
             f"({', '.join(kinds)}) but no ellipsoid, elliptic cylinder or pair of opposite "
             f"flat faces within the gripper's opening"
             + (" among the targets" if targeted else "") + "; nothing to plan")
+
+
+def size_warnings(surface: Surface, gripper: Gripper) -> tuple:
+    """A warning when the object's size is implausible for its units and the gripper:
+    under a millimetre or over ten metres across (a file in metres read as millimetres,
+    or the other way round)."""
+    _, radius = object_radius(surface.points)
+    across = 2.0 * radius
+    if across < 1e-3 or across > 10.0:
+        better = min(UNITS_TO_METRES, key=lambda u: abs(math.log10(
+            across / surface.scale * UNITS_TO_METRES[u] / 0.1)))
+        return (f"the object is {across * 1e3:.3g} mm across for a gripper that opens "
+                f"{gripper.max_opening * 1e3:.3g} mm: are its units {surface.units!r}? "
+                f"(did you mean --units {better}?)",)
+    return ()
 
 
 def _summary(candidates, n_targets: int) -> str:
@@ -173,7 +190,8 @@ def plan(
     if not postures:
         timings["total"] = time.perf_counter() - start
         return PlanResult(segmentation, gripper, settings, props, [], [], target_ids,
-                          _nothing_to_plan(segments, targets is not None), timings, support)
+                          _nothing_to_plan(segments, targets is not None), timings, support,
+                          size_warnings(surface, gripper))
 
     postures = lift_postures(postures, gripper, support, settings.support_clearance)
     ev = Evaluation(surface, segments, gripper, settings, props, support)
@@ -181,4 +199,5 @@ def plan(
     timings.update(ev.timings)
     timings["total"] = time.perf_counter() - start
     return PlanResult(segmentation, gripper, settings, props, candidates, ranked, target_ids,
-                      _summary(candidates, len(target_ids)), timings, support)
+                      _summary(candidates, len(target_ids)), timings, support,
+                      size_warnings(surface, gripper))

@@ -237,6 +237,9 @@ class PlanResult:
     support : (4,) ndarray or None
         The support plane ``(nx, ny, nz, d)`` the gripper had to stay above (metres), as
         resolved from ``settings.support``; None without one.
+    warnings : tuple of str
+        What looks wrong with the input (an object too small or too large for its units
+        and the gripper).
     """
 
     segmentation: Segmentation
@@ -249,6 +252,7 @@ class PlanResult:
     message: str
     timings: dict = field(default_factory=dict)
     support: np.ndarray | None = None
+    warnings: tuple = ()
 
     @property
     def surface(self) -> Surface:

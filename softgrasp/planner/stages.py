@@ -9,8 +9,9 @@ once per approach sign and the quality once per group.
 Statuses, tested in this order (the first that applies):
 
 ``"too_wide"``
-    The quadric's width along the closing direction (twice its semi-axis), or the distance
-    between the pad faces when they touch the surface, exceeds ``gripper.max_opening``.
+    The pads, slid from the quadric onto the real surface, touch it further apart than
+    ``gripper.max_opening`` (the quadric's own width does not decide: a fitted ellipsoid
+    can be far wider than the object it fits).
 ``"too_sharp"``
     A principal curvature of the quadric at the contact exceeds
     ``1 / gripper.min_contact_radius``.
@@ -109,7 +110,8 @@ def _candidate(index: int, posture: Posture, status: str, reason: str, **fields)
 
 def geometric_filter(postures: Sequence[Posture], members: Iterable[int],
                      gripper: Gripper) -> tuple[list, list]:
-    """``too_wide`` and ``too_sharp`` judged on the quadric alone.
+    """``too_sharp`` judged on the quadric alone (how wide the object is where the pads
+    land is the surface's business: :func:`place_pads`).
 
     Returns ``(rejected, pending)``: ``(index, Candidate)`` pairs, and the indices that
     pass on to the pads.
@@ -118,18 +120,14 @@ def geometric_filter(postures: Sequence[Posture], members: Iterable[int],
     rejected, pending = [], []
     for index in members:
         p = postures[index]
-        if p.opening > gripper.max_opening:
-            reason = (f"the quadric is {p.opening:.4g} m wide along the closing direction; "
-                      f"the gripper opens {gripper.max_opening:.4g} m")
-            status = "too_wide"
-        elif float(np.max(p.curvatures)) > limit:
-            reason = (f"curvature {float(np.max(p.curvatures)):.4g} 1/m at the contact "
-                      f"exceeds 1/min_contact_radius = {limit:.4g} 1/m")
-            status = "too_sharp"
-        else:
+        curvature = float(np.max(p.curvatures))
+        if curvature <= limit:
             pending.append(index)
             continue
-        rejected.append((index, _candidate(index, p, status, reason,
+        reason = (f"the contact's radius of curvature is {1e3 / curvature:.3g} mm; the pads "
+                  f"need at least min_contact_radius = {gripper.min_contact_radius * 1e3:.3g} "
+                  f"mm")
+        rejected.append((index, _candidate(index, p, "too_sharp", reason,
                                            contacts=planned_contacts(p, gripper))))
     return rejected, pending
 
@@ -147,15 +145,15 @@ def place_pads(ev: Evaluation, segment: Segment, first: Posture) -> PadPlacement
         missing = [i + 1 for i, ct in enumerate(contacts) if not ct.in_contact]
         return PadPlacement(contacts, None, None, "no_contact",
                             f"pad {' and '.join(map(str, missing))} meets no surface of the "
-                            f"mesh")
+                            f"object")
     slide = [float(ct.slide_offset or 0.0) for ct in contacts]  # set once in contact
     touch = np.array([first.half_width - slide[0], -first.half_width + slide[1]])
     opening = float(touch[0] - touch[1])
     faces = touch + np.array([-g.press_depth, g.press_depth])
     if opening > g.max_opening:
         return PadPlacement(contacts, faces, opening, "too_wide",
-                            f"the pads touch the mesh {opening:.4g} m apart; the gripper "
-                            f"opens {g.max_opening:.4g} m")
+                            f"the pads touch the surface {opening * 1e3:.3g} mm apart; the "
+                            f"gripper opens {g.max_opening * 1e3:.3g} mm")
     return PadPlacement(contacts, faces, opening, "ok", "")
 
 
