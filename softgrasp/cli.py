@@ -189,6 +189,15 @@ def add_plan(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
                    "squared (as for decompose)")
     p.add_argument("--density", type=float, default=1000.0,
                    help="object density in kg/m^3 for the weight to hold (default: water)")
+    p.add_argument("--mass", type=float, default=None, metavar="KG",
+                   help="the object's mass in kg, when known (default: density x the "
+                   "volume of its solid)")
+    p.add_argument("--com", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+                   help="the object's centre of mass in the input's units and frame, when "
+                   "known (default: the solid's centroid)")
+    p.add_argument("--bodies", choices=("main", "all"), default="main",
+                   help="which of the mesh's bodies make the mass: 'main' (default: those "
+                   "touching the largest; stray ones are reported) or 'all'")
     p.add_argument("--gravity", type=float, nargs=3, default=(0.0, 0.0, -1.0),
                    metavar=("X", "Y", "Z"),
                    help="direction of gravity in the object's frame (default: 0 0 -1)")
@@ -208,6 +217,8 @@ def add_plan(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_plan(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .gripper import DEFAULT_GRIPPER, load_gripper
     from .outputs import check_writable, write_json
     from .plan_json import plan_to_dict
@@ -221,7 +232,9 @@ def run_plan(args: argparse.Namespace) -> int:
     surface = _load_input(args)
     gripper = load_gripper(args.gripper, surface.units) if args.gripper else DEFAULT_GRIPPER
     depth = None if args.depth is None else args.depth * surface.scale
-    settings = PlanSettings(density=args.density, gravity=args.gravity,
+    com = None if args.com is None else np.asarray(args.com, dtype=float) * surface.scale
+    settings = PlanSettings(density=args.density, gravity=args.gravity, mass=args.mass,
+                            center_of_mass=com, bodies=args.bodies,
                             support=_support(args.support, surface.scale))
     result = plan(surface, gripper=gripper, mu=args.mu, depth=depth,
                   threshold=_area(args.threshold, surface), settings=settings,

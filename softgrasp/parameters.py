@@ -22,7 +22,7 @@ import numpy as np
 
 __all__ = ["Constraint", "check_parameters", "declared_parameters", "parameter"]
 
-KINDS = ("float", "int", "vector", "choice", "bool", "plane")
+KINDS = ("float", "int", "vector", "position", "choice", "bool", "plane")
 
 
 @dataclass(frozen=True)
@@ -31,8 +31,9 @@ class Constraint:
 
     Attributes
     ----------
-    kind : {'float', 'int', 'vector', 'choice', 'bool', 'plane'}
-        ``"vector"`` is three numbers forming a unit vector; ``"plane"`` is one of the
+    kind : {'float', 'int', 'vector', 'position', 'choice', 'bool', 'plane'}
+        ``"vector"`` is three numbers forming a unit vector, ``"position"`` any three finite
+        numbers (a position, scaled with the length unit); ``"plane"`` is one of the
         ``choices`` or four numbers ``(nx, ny, nz, d)`` of the plane ``n·x + d = 0``
         (normalised so that ``n`` is a unit vector).
     unit : str
@@ -66,6 +67,8 @@ class Constraint:
             return f"one of {list(self.choices)}"
         if self.kind == "vector":
             return "three numbers forming a unit vector"
+        if self.kind == "position":
+            return "three finite numbers"
         if self.kind == "plane":
             return f"one of {list(self.choices)} or four numbers nx ny nz d"
         noun = "an integer" if self.kind == "int" else "a number"
@@ -80,7 +83,8 @@ class Constraint:
         if value is None and self.optional:
             return None
         check = {"float": self._float, "int": self._int, "vector": self._vector,
-                 "choice": self._choice, "bool": self._bool, "plane": self._plane}[self.kind]
+                 "position": self._position, "choice": self._choice, "bool": self._bool,
+                 "plane": self._plane}[self.kind]
         return check(name, value, error)
 
     def _bounded(self, name, number, value, error):
@@ -112,6 +116,15 @@ class Constraint:
         if not (np.isfinite(vector).all() and norm > 0):
             raise error(f"{name}: must be {self.describe_bound()}, got {value!r}")
         return vector / norm
+
+    def _position(self, name, value, error):
+        try:
+            point = np.array(value, dtype=float).reshape(3)
+        except (TypeError, ValueError):
+            raise error(f"{name}: must be {self.describe_bound()}, got {value!r}") from None
+        if not np.isfinite(point).all():
+            raise error(f"{name}: must be {self.describe_bound()}, got {value!r}")
+        return point
 
     def _choice(self, name, value, error):
         if value not in self.choices:

@@ -264,16 +264,18 @@ def test_a_fitted_quadric_wider_than_the_gripper_does_not_reject_a_thin_object()
     assert all(c["opening"] == pytest.approx(30.0, rel=0.05) for c in through)
 
 
-def test_object_properties_of_an_open_mesh_use_the_surface():
-    open_mesh = ellipsoid_mm()
-    open_mesh.update_faces(open_mesh.triangles_center[:, 2] < 10.0)
-    props = load_mesh(open_mesh).mass_properties(1000.0)
-    assert props.center_source == "surface"
+def test_object_properties_of_a_closed_mesh_and_bad_settings():
     closed = load_mesh(ellipsoid_mm()).mass_properties(1000.0)
-    assert closed.center_source == "volume"
-    assert np.allclose(closed.center_of_mass, 0.0, atol=1e-9)
+    assert closed.center_source == "volume" and closed.mass_source == "volume"
+    assert np.allclose(closed.center_of_mass, 0.0, atol=1e-9) and closed.notes == ()
     with pytest.raises(ValueError, match="density"):
         PlanSettings(density=-1.0)
+    with pytest.raises(ValueError, match="mass"):
+        PlanSettings(mass=0.0)
+    with pytest.raises(ValueError, match="center_of_mass"):
+        PlanSettings(center_of_mass=(0.0, float("nan"), 0.0))
+    with pytest.raises(ValueError, match="bodies"):
+        PlanSettings(bodies="largest")
 
 
 def test_bad_arguments_name_themselves(ellipsoid_segmentation):

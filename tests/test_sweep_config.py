@@ -237,3 +237,32 @@ def test_candidate_rows_have_one_schema_and_the_plan_json_names(tmp_path):
     assert row["contacts.0.quadric.model"] == best["contacts"][0]["quadric"]["model"]
     assert [row[f"position.{i}"] for i in range(3)] == best["position"]
     assert row["status"] == "ok" and row["rank"] == 1
+
+
+def test_mass_parameters_reach_the_planner_in_si(tmp_path):
+    config = load_config(write(tmp_path, """
+        objects = ["duck"]
+        units = "mm"
+        [fixed]
+        "planner.mass" = 0.25
+        "planner.center_of_mass" = [1, 2, 3]
+        [grid]
+        "planner.bodies" = ["main", "all"]
+        """))
+    tasks = expand_points(config)
+    assert [t.values["planner.bodies"] for t in tasks] == ["main", "all"]
+    _, settings, _, _ = stage_inputs(tasks[1].values, 1e-3)
+    assert settings.mass == pytest.approx(0.25) and settings.bodies == "all"
+    assert settings.center_of_mass == pytest.approx([0.001, 0.002, 0.003])
+    assert expand_points(load_config(write(tmp_path, 'objects = ["duck"]\n')))[0].values[
+        "planner.center_of_mass"] is None
+
+
+@pytest.mark.parametrize("line, message", [
+    ('"planner.bodies" = "largest"', "must be one of ['main', 'all']"),
+    ('"planner.center_of_mass" = [1, 2]', "three finite numbers"),
+    ('"planner.mass" = 0', "must be a finite number > 0"),
+])
+def test_bad_mass_parameters_name_the_field(tmp_path, line, message):
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        load_config(write(tmp_path, f'objects = ["duck"]\n[fixed]\n{line}\n'))

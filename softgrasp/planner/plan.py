@@ -185,13 +185,14 @@ def plan(
 
     support = settings.support_plane(surface.points)
     t0 = time.perf_counter()
-    props = surface.mass_properties(settings.density)
+    props = surface.mass_properties(settings.density, settings.bodies, settings.mass,
+                                    settings.center_of_mass)
     timings["mass_properties"] = time.perf_counter() - t0
     if not postures:
         timings["total"] = time.perf_counter() - start
         return PlanResult(segmentation, gripper, settings, props, [], [], target_ids,
                           _nothing_to_plan(segments, targets is not None), timings, support,
-                          size_warnings(surface, gripper))
+                          size_warnings(surface, gripper) + props.notes)
 
     postures = lift_postures(postures, gripper, support, settings.support_clearance)
     ev = Evaluation(surface, segments, gripper, settings, props, support)
@@ -200,4 +201,4 @@ def plan(
     timings["total"] = time.perf_counter() - start
     return PlanResult(segmentation, gripper, settings, props, candidates, ranked, target_ids,
                       _summary(candidates, len(target_ids)), timings, support,
-                      size_warnings(surface, gripper))
+                      size_warnings(surface, gripper) + props.notes)

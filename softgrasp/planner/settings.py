@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..parameters import check_parameters, parameter
+from ..surface.bodies import BODY_CHOICES
 
 __all__ = ["FC_EDGES", "STANDARD_GRAVITY", "SUPPORT_MODES", "WATER_DENSITY", "PlanSettings"]
 
@@ -24,6 +25,14 @@ class PlanSettings:
     ----------
     density : float
         Uniform density of the object, kg/m³ (default water).
+    mass : float or None
+        The object's mass, kg, when known: replaces density times volume.
+    center_of_mass : (3,) ndarray or None
+        The object's centre of mass, m, in its frame, when known: replaces the solid's
+        centroid (and the torque scale is measured from it).
+    bodies : {'main', 'all'}
+        Which of the mesh's bodies make the object's mass: the main object (bodies that
+        touch the largest one) or all of them (:mod:`softgrasp.surface.bodies`).
     gravity : (3,) ndarray
         Unit direction of gravity in the object's frame (default ``-z``).
     resolution : int
@@ -61,6 +70,15 @@ class PlanSettings:
 
     density: float = parameter(WATER_DENSITY, unit="kg/m^3", minimum=0.0, strict=True,
                                sweep="planner", doc="object density")
+    mass: float | None = parameter(None, unit="kg", minimum=0.0, strict=True, optional=True,
+                                   sweep="planner",
+                                   doc="the object's mass (default: density x volume)")
+    center_of_mass: np.ndarray | None = parameter(
+        None, kind="position", unit="length", optional=True, sweep="planner",
+        doc="the object's centre of mass in its frame (default: the solid's centroid)")
+    bodies: str = parameter("main", kind="choice", choices=BODY_CHOICES, sweep="planner",
+                            doc="bodies that make the mass: 'main' (touching the largest) "
+                            "or 'all'")
     gravity: np.ndarray = parameter(
         kind="vector", unit="direction", sweep="planner",
         default_factory=lambda: np.array([0.0, 0.0, -1.0]),

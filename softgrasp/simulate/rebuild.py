@@ -291,7 +291,11 @@ def _check_same_object(record: PlanRecord, surface: Surface) -> None:
         raise PlanFieldError(f"plan: field 'units' ({record.units!r}) differs from the "
                              f"mesh's ({surface.units!r})")
     extent = float(np.ptp(np.asarray(surface.points), axis=0).max())
-    center = surface.mass_properties(record.object.density).center_of_mass
+    obj = record.object
+    if obj.center_source == "given":  # the user's centre says nothing about the file
+        return
+    bodies = "all" if obj.bodies_used == obj.bodies else "main"
+    center = surface.mass_properties(obj.density, bodies).center_of_mass
     if np.linalg.norm(center - record.object.center_of_mass) > 1e-6 * extent:
         raise PlanFieldError(f"plan: field 'source' ({record.source!r}) reloads to a "
                              f"mesh whose centre of mass is not the plan's "

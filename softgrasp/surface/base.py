@@ -91,17 +91,32 @@ class ObjectProperties:
     center_of_mass : (3,) ndarray
         m.
     center_source : str
-        ``"volume"`` (uniform density over a closed mesh), ``"surface"`` (area centroid
-        of an open mesh) or ``"convex_hull"`` (a point cloud planned on without a mesh:
-        uniform density over the points' convex hull).
+        Where the centre came from (see below).
     volume : float
-        m³ (of the convex hull when the mesh is open).
+        m³ of the solid the centre came from.
     mass : float
         kg.
     density : float
         kg/m³.
     torque_scale : float
-        Largest distance from the centre of mass to a mesh vertex, m.
+        Largest distance from the centre of mass to a vertex of the object's bodies, m.
+    mass_source : str
+        Where the mass came from: ``"given"``, or density times the volume of the
+        ``center_source`` solid (``"volume"``, ``"union"``, ``"filled"``,
+        ``"convex_hull"``, ``"sum_of_bodies"``), or ``"none"`` (a flat sheet: mass 0).
+    bodies : int
+        Connected bodies of the mesh (1 for a cloud).
+    bodies_used : int
+        Bodies that make the object's mass (the rest are stray, see ``notes``).
+    notes : tuple of str
+        What was assumed or repaired to get these numbers (stray bodies, open bodies
+        filled or replaced by their hulls); empty for one closed body.
+
+    ``center_source`` is ``"volume"`` (one closed body), ``"union"`` (the union of
+    several), ``"filled"`` (open bodies with their holes filled), ``"convex_hull"`` (open
+    bodies replaced by their convex hulls, or a point cloud's hull), ``"surface"`` (the
+    area centroid of a sheet with no volume), ``"sum_of_bodies"`` (the union failed) or
+    ``"given"``.
     """
 
     center_of_mass: np.ndarray = quantity("length")
@@ -110,6 +125,10 @@ class ObjectProperties:
     mass: float = quantity("kg")
     density: float = quantity("kg/m^3")
     torque_scale: float = quantity("length")
+    mass_source: str = quantity("1", default="volume")
+    bodies: int = quantity("1", default=1)
+    bodies_used: int = quantity("1", default=1)
+    notes: tuple = quantity("1", default=())
 
 
 @runtime_checkable
@@ -200,7 +219,12 @@ class Surface(Protocol):
         """Share of ``weights`` at ``points`` near observed surface; None if all is seen."""
         ...
 
-    def mass_properties(self, density: float) -> ObjectProperties: ...
+    def mass_properties(self, density: float, bodies: str = "main", mass: float | None = None,
+                        center_of_mass: np.ndarray | None = None) -> ObjectProperties:
+        """Mass, centre and torque scale at uniform ``density`` (kg/m³); ``mass`` (kg)
+        and ``center_of_mass`` (m) replace the estimates when given; ``bodies`` as in
+        :func:`softgrasp.surface.bodies.mesh_mass_properties`."""
+        ...
 
     def summary(self) -> dict:
         """Plain data about the surface for the JSON's ``mesh`` entry (input units)."""

@@ -224,14 +224,22 @@ class CloudSurface:
         distance, _ = self.tree.query(points, distance_upper_bound=self.seen_radius)
         return float(weights[np.isfinite(distance)].sum() / weights.sum())
 
-    def mass_properties(self, density: float) -> ObjectProperties:
+    def mass_properties(self, density: float, bodies: str = "main", mass: float | None = None,
+                        center_of_mass: np.ndarray | None = None) -> ObjectProperties:
         """The reconstruction's, or uniform density over the points' convex hull."""
         from dataclasses import replace
 
         if self.reconstruction is not None:
-            return mesh_mass_properties(self.reconstruction, density)
+            return mesh_mass_properties(self.reconstruction, density, bodies, mass,
+                                        center_of_mass)
         hull = trimesh.convex.convex_hull(self.points)
-        return replace(mesh_mass_properties(hull, density), center_source="convex_hull")
+        props = mesh_mass_properties(hull, density, "all", mass, center_of_mass)
+        return replace(props,
+                       center_source=props.center_source if center_of_mass is not None
+                       else "convex_hull",
+                       mass_source=props.mass_source if mass is not None else "convex_hull",
+                       notes=("the points' convex hull stands in for the solid (an upper "
+                              "bound on the volume: give the mass and centre if known)",))
 
     def summary(self) -> dict:
         """Plain data about the cloud, lengths in the input's units."""

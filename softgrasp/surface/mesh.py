@@ -16,7 +16,9 @@ import trimesh
 from ..moments import triangle_moments
 from ..units import unit_scale
 from .base import ObjectProperties, SurfaceError, SurfaceGraph, normalising_frame
+from .bodies import mesh_mass_properties
 from .colliders import MeshCollider
+from .orientation import OrientationRepair, repair_orientation
 
 __all__ = ["MESH_SUFFIXES", "MeshError", "MeshSurface", "dual_edges", "load_mesh",
            "mesh_graph", "mesh_mass_properties"]
@@ -47,6 +49,8 @@ class MeshSurface:
         Faces of zero area (or with a repeated vertex) removed.
     dropped_duplicate : int
         Faces repeating another face's vertices removed.
+    orientation : OrientationRepair
+        Faces re-wound to agree with their neighbours, and pieces turned outward.
     """
 
     mesh: trimesh.Trimesh
@@ -55,6 +59,7 @@ class MeshSurface:
     merged_vertices: int = 0
     dropped_degenerate: int = 0
     dropped_duplicate: int = 0
+    orientation: OrientationRepair = field(default_factory=OrientationRepair)
     extra: dict = field(default_factory=dict)
 
     element_name = "faces"
@@ -102,8 +107,9 @@ class MeshSurface:
     def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:
         return None
 
-    def mass_properties(self, density: float) -> ObjectProperties:
-        return mesh_mass_properties(self.mesh, density)
+    def mass_properties(self, density: float, bodies: str = "main", mass: float | None = None,
+                        center_of_mass: np.ndarray | None = None) -> ObjectProperties:
+        return mesh_mass_properties(self.mesh, density, bodies, mass, center_of_mass)
 
     def summary(self) -> dict:
         m = self.mesh
@@ -115,14 +121,21 @@ class MeshSurface:
             "merged_vertices": self.merged_vertices,
             "dropped_degenerate_faces": self.dropped_degenerate,
             "dropped_duplicate_faces": self.dropped_duplicate,
+            "rewound_faces": self.orientation.rewound_faces,
+            "inverted_bodies": self.orientation.inverted_bodies,
+            "non_orientable_edges": self.orientation.non_orientable_edges,
             "watertight": bool(m.is_watertight),
             "bodies": int(m.body_count),
         }
 
     def describe(self) -> str:
+        o = self.orientation
+        rewound = (f"; {o.rewound_faces} faces re-wound to face outward"
+                   + (f" ({o.inverted_bodies} bodies were inside out)" if o.inverted_bodies
+                      else "") if o.changed else "")
         return (f"{self.source}: {len(self.mesh.faces)} faces ({self.merged_vertices} "
                 f"vertices merged, {self.dropped_degenerate} degenerate and "
-                f"{self.dropped_duplicate} duplicate faces dropped)")
+                f"{self.dropped_duplicate} duplicate faces dropped{rewound})")
 
     def region_fields(self, elements: np.ndarray, segment: Any) -> dict:
         return {"face_count": int(len(elements))}
@@ -132,22 +145,6 @@ class MeshSurface:
         out = trimesh.Trimesh(self.mesh.vertices / self.scale, self.mesh.faces,
                               face_colors=rgba, process=False)
         out.export(path)
-
-
-def mesh_mass_properties(mesh: trimesh.Trimesh, density: float) -> ObjectProperties:
-    """Centre of mass, mass and torque scale of a mesh in metres (see
-    :class:`ObjectProperties`): uniform density over a closed mesh's volume; for an open
-    mesh the area centroid and the convex hull's volume."""
-    volume = float(mesh.volume) if mesh.is_watertight else float("nan")
-    if mesh.is_watertight and volume > 0:
-        center, source = np.asarray(mesh.center_mass, dtype=float), "volume"
-    else:
-        areas = mesh.area_faces
-        center = (mesh.triangles_center * areas[:, None]).sum(axis=0) / areas.sum()
-        source = "surface"
-        volume = float(mesh.convex_hull.volume)
-    scale = float(np.max(np.linalg.norm(mesh.vertices - center, axis=1)))
-    return ObjectProperties(center, source, volume, density * volume, density, scale)
 
 
 def dual_edges(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -232,8 +229,9 @@ def load_mesh(source: str | os.PathLike | trimesh.Trimesh, units: str | None = N
     vertices, faces = _validated_arrays(name, vertices, faces)
     mesh = trimesh.Trimesh(vertices * scale, faces, process=False, validate=False)
     merged, n_degenerate, n_duplicate = _clean(name, mesh)
+    orientation = repair_orientation(mesh)
     mesh.metadata.update({"name": str(name), "units": units})
-    return MeshSurface(mesh, units, str(name), merged, n_degenerate, n_duplicate)
+    return MeshSurface(mesh, units, str(name), merged, n_degenerate, n_duplicate, orientation)
 
 
 def _validated_arrays(name, vertices, faces):

@@ -268,8 +268,8 @@ def _parameter_table(data, key, source, lists: bool) -> dict:
         where = f"{source}: [{key}]"
         p = _parameter(name, where)
         if lists:
-            vector_value = p.kind == "vector" and isinstance(value, list) and value and not \
-                isinstance(value[0], list)
+            vector_value = (p.kind in ("vector", "position") and isinstance(value, list)
+                            and value and not isinstance(value[0], list))
             if not isinstance(value, list) or vector_value:
                 raise ConfigError(f"{where} {name!r} must be a list of values, got {value!r} "
                                   "(a single value belongs in [fixed])")
@@ -332,8 +332,12 @@ def _base_values(gripper_file, units, scale, base_dir, source) -> dict:
                 *(float(v) for v in si[:3]), float(f"{float(si[3]) / scale:.12g}"))
         elif p.kind == "vector":
             values[name] = tuple(float(v) for v in si)
+        elif p.kind == "position":
+            values[name] = tuple(float(f"{float(v) / scale:.12g}") for v in si)
         elif p.kind == "bool":
             values[name] = bool(si)
+        elif p.kind == "choice":
+            values[name] = si
         elif p.kind == "int":
             values[name] = int(si)
         else:  # 12 digits: 0.022 m shows as 22 mm, not 21.999999999999996

@@ -77,11 +77,22 @@ class Parameter:
         """The value as a float / int / tuple, or ConfigError naming ``where``."""
         if self.kind == "plane":
             return self._plane(value, where)
+        if self.kind == "choice":
+            if value not in self.choices:
+                raise ConfigError(f"{where}: {self.name!r} must be one of "
+                                  f"{list(self.choices)}, got {value!r}")
+            return value
         if self.kind == "bool":
             if not isinstance(value, bool):
                 raise ConfigError(f"{where}: {self.name!r} must be true or false, got "
                                   f"{value!r}")
             return value
+        if self.kind == "position":
+            if (not isinstance(value, list) or len(value) != 3
+                    or not all(_is_number(v) and math.isfinite(v) for v in value)):
+                raise ConfigError(f"{where}: {self.name!r} must be a list of three finite "
+                                  f"numbers (in the config's units), got {value!r}")
+            return tuple(float(v) for v in value)
         if self.kind == "vector":
             if (not isinstance(value, list) or len(value) != 3
                     or not all(_is_number(v) for v in value)):
@@ -183,10 +194,12 @@ def stage_inputs(
     """
     def si(name):
         value = values[name]
-        if value is None or PARAMETERS[name].kind in ("int", "bool"):
+        if value is None or PARAMETERS[name].kind in ("int", "bool", "choice"):
             return value
         if PARAMETERS[name].kind == "vector":
             return np.asarray(value, dtype=float)
+        if PARAMETERS[name].kind == "position":
+            return np.asarray(value, dtype=float) * metres_per_unit
         if PARAMETERS[name].kind == "plane":
             return value if isinstance(value, str) else (*value[:3],
                                                          value[3] * metres_per_unit)
