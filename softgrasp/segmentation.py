@@ -45,7 +45,7 @@ from .units import quantity
 
 __all__ = ["DEFAULT_RELATIVE_THRESHOLD", "DecompositionSettings", "MergeTree", "Segment",
            "Segmentation", "build_merge_tree", "decompose", "default_threshold",
-           "hierarchy_segments"]
+           "hierarchy_segments", "orient_round_axes"]
 
 DEFAULT_RELATIVE_THRESHOLD = 5e-3
 """Default threshold as an RMS distance relative to the object's radius (the largest
@@ -475,8 +475,33 @@ def _fit_segment(sid, node, elements, surface: Surface, tree: MergeTree,
     )
 
 
-ROUND_TOL = 0.02
-"""Two semi-axes within this relative difference make a round cross-section."""
+ROUND_TOL = 0.05
+"""Two semi-axes within this relative difference make a round cross-section. 5 %: the
+limbs of pybullet's random_urdfs, square bars with rounded edges, fit spheroids whose
+cross-section semi-axes differ by 3-4 % with the frame along the diagonals, a difference
+that facets make and that the object does not have."""
+
+
+def _round_pairs(kind: str, semi: np.ndarray) -> list:
+    """Index pairs of equal semi-axes (within :data:`ROUND_TOL`): a round cross-section."""
+    if kind not in GRASPABLE_TYPES:
+        return []
+    pairs = [(0, 1)] if kind == ELLIPTIC_CYLINDER else [(0, 1), (1, 2)]
+    return [(i, j) for i, j in pairs
+            if np.isfinite(semi[i]) and np.isfinite(semi[j])
+            and abs(semi[j] - semi[i]) <= ROUND_TOL * max(semi[i], semi[j])]
+
+
+def _turned_pair(axes: np.ndarray, i: int, j: int, first: np.ndarray) -> np.ndarray:
+    """``axes`` with rows i and j turned about row k so that row i is ``first`` (a unit
+    vector in their plane), still right-handed."""
+    k = 3 - i - j
+    out = axes.copy()
+    out[i] = first
+    out[j] = np.cross(out[k], first) if (k - i) % 3 == 2 else np.cross(first, out[k])
+    if np.linalg.det(out) < 0:
+        out[j] = -out[j]
+    return out
 
 
 def _settle_round_axes(shape: QuadricShape, points: np.ndarray) -> QuadricShape:
@@ -489,32 +514,60 @@ def _settle_round_axes(shape: QuadricShape, points: np.ndarray) -> QuadricShape:
     points at the region's point farthest from the third axis (a vertex, on a faceted
     region), which moves with the object.
     """
-    if shape.type not in GRASPABLE_TYPES:
-        return shape
-    semi = shape.semi_axes
-    pairs = [(0, 1)] if shape.type == ELLIPTIC_CYLINDER else [(0, 1), (1, 2)]
-    for i, j in pairs:
-        if not (np.isfinite(semi[i]) and np.isfinite(semi[j])):
-            continue
-        if abs(semi[j] - semi[i]) > ROUND_TOL * max(semi[i], semi[j]):
-            continue
+    for i, j in _round_pairs(shape.type, shape.semi_axes)[:1]:
         plane = shape.axes[[i, j]]
         local = (points - shape.center) @ plane.T
         radius2 = np.sum(local**2, axis=1)
         # The first of the farthest (by the points' order, which moves with the mesh):
         # on a regular polygon every vertex is as far, and rounding must not choose.
         far = local[int(np.flatnonzero(radius2 >= radius2.max() * (1 - 1e-9))[0])]
-        if not np.linalg.norm(far) > 0:
-            continue
-        first = far @ plane / np.linalg.norm(far)
-        k = 3 - i - j
-        axes = shape.axes.copy()
-        axes[i] = first
-        axes[j] = np.cross(axes[k], first) if (k - i) % 3 == 2 else np.cross(first, axes[k])
-        if np.linalg.det(axes) < 0:
-            axes[j] = -axes[j]
-        return dataclasses.replace(shape, axes=axes)
+        if np.linalg.norm(far) > 0:
+            first = far @ plane / np.linalg.norm(far)
+            return dataclasses.replace(shape, axes=_turned_pair(shape.axes, i, j, first))
     return shape
+
+
+UPRIGHT = 0.5
+"""A round cross-section is turned to gravity when gravity's share in its plane is at least
+this (its plane within 60° of vertical)."""
+
+
+def orient_round_axes(segmentation: Segmentation, gravity: np.ndarray) -> Segmentation:
+    """Round cross-sections turned so that one of their axes is vertical.
+
+    A round region's frame is arbitrary within the round plane (:func:`_settle_round_axes`
+    fixes it to a vertex), and postures are generated along its axes: a square-ish rod
+    lying on a table fitted by a spheroid gets its axes along the diagonals and so only
+    grasps at 45°, whose fingers all reach into the table. Where gravity has a clear
+    share in the round plane (:data:`UPRIGHT`), the pair is turned so that its first axis
+    is the vertical in that plane: grasps from above and from the side. The frame still
+    moves with the object when the object and gravity are turned together.
+
+    Parameters
+    ----------
+    segmentation : Segmentation
+    gravity : (3,) array
+        Direction of gravity in the object's frame.
+
+    Returns
+    -------
+    Segmentation
+        The same regions, with turned axes (and extents along them) where it applies.
+    """
+    down = np.asarray(gravity, dtype=float)
+    down = down / np.linalg.norm(down)
+    segments = []
+    for segment in segmentation.segments:
+        for i, j in _round_pairs(segment.type, segment.semi_axes)[:1]:
+            plane = segment.axes[[i, j]]
+            share = plane @ -down
+            if np.linalg.norm(share) >= UPRIGHT:
+                axes = _turned_pair(segment.axes, i, j, share @ plane / np.linalg.norm(share))
+                points = segmentation.surface.element_points(segment.elements)
+                extent = np.ptp((points - segment.center) @ axes.T, axis=0)
+                segment = dataclasses.replace(segment, axes=axes, extent=extent)
+        segments.append(segment)
+    return dataclasses.replace(segmentation, segments=segments)
 
 
 def _plane_shape(points: np.ndarray) -> QuadricShape:

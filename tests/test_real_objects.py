@@ -61,3 +61,26 @@ def test_a_rigid_motion_moves_the_grasps_with_the_mesh(name):
              and abs(rotation @ c.closing @ best_moved.closing) > 0.99]
     assert any(c.quality.epsilon.value == pytest.approx(best_moved.quality.epsilon.value,
                                                         rel=1e-2) for c in twins)
+
+
+def lying_cylinder(turn_degrees: float = 11.25):
+    """A 16-sided rod (radius 15 mm, 80 mm long) lying along y, turned about its axis so
+    that no vertex is on top: its round frame, fixed by a vertex, points nowhere useful."""
+    rod = trimesh.creation.cylinder(radius=15.0, height=80.0, sections=16)
+    rod.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    rod.apply_transform(trimesh.transformations.rotation_matrix(np.radians(turn_degrees),
+                                                                [0, 1, 0]))
+    return rod
+
+
+@pytest.mark.parametrize("gravity", [(0.0, 0.0, -1.0), (-1.0, 0.0, 0.0)])
+def test_a_round_rod_on_a_table_is_grasped_from_above(gravity):
+    result = plan(load_mesh(lying_cylinder(), "mm"), settings=PlanSettings(gravity=gravity))
+    down = np.asarray(gravity)
+    ok = [c for c in result.candidates if c.status == "ok"]
+    assert any(c.approach @ down > 0.99 for c in ok), "a top grasp, along gravity"
+    # The cylinder's postures lie along gravity or across it: none at a slant.
+    on_rod = [c for c in result.candidates if c.surface == "elliptic_cylinder"]
+    assert on_rod
+    for c in on_rod:
+        assert min(abs(c.approach @ down), 1 - abs(c.approach @ down)) < 1e-6

@@ -19,7 +19,13 @@ import numpy as np
 
 from ..gripper import DEFAULT_GRIPPER, Gripper
 from ..postures import drop_repeats, generate_postures, plane_faces, plane_pair_postures
-from ..segmentation import Segment, Segmentation, decompose, hierarchy_segments
+from ..segmentation import (
+    Segment,
+    Segmentation,
+    decompose,
+    hierarchy_segments,
+    orient_round_axes,
+)
 from ..shapes import GRASPABLE_TYPES, PLANE_TYPE
 from ..surface import Surface, load_surface, object_radius
 from ..units import UNITS_TO_METRES
@@ -179,6 +185,7 @@ def plan(
     surface = segmentation.surface
     if targets is None and segmentation.settings.threshold is None:
         segmentation = with_hierarchy(segmentation, settings.levels)
+    segmentation = orient_round_axes(segmentation, settings.gravity)
     segments = segmentation.segments
     chosen = select_targets(segments, targets)
     postures, target_ids = all_postures(surface, segments, chosen, gripper, settings)
