@@ -265,7 +265,7 @@ def _print_plan(data: dict, top: int) -> None:
             print(f"  try: {hint}")
         return
     print(f"best {min(top, len(ranked))} of {len(ranked)} ok grasps (lengths in {u}, "
-          f"forces in N; torque scale {data['object']['torque_scale'] * to_shown:.4g} {u})")
+          f"forces in N; torque scale {data['object']['torque_scale'] * to_shown:#.4g} {u})")
     print(f"{'rank':>4} {'cand':>4} {'region':>6} {'surface':<17} {'epsilon':>8} "
           f"{'ciocarlie':>9} {'fc':>7} {'F_min':>7} {'opening':>8}  approach / closing")
     for c in ranked[:top]:
@@ -275,7 +275,7 @@ def _print_plan(data: dict, top: int) -> None:
             f"{v:+.2f}" for v in c["closing"])
         print(f"{c['rank']:>4} {c['index']:>4} {c['segment_id']:>6} {c['surface']:<17} "
               f"{q['epsilon']:>8.4f} {q['epsilon_ciocarlie']:>9.4f} {q['epsilon_fc']:>7.4f} "
-              f"{force:>7} {c['opening'] * to_shown:>8.4g}  {direction}")
+              f"{force:>7} {c['opening'] * to_shown:>#8.4g}  {direction}")
 
 
 def _hints(data: dict) -> list:

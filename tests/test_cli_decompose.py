@@ -78,3 +78,22 @@ def test_objects_lists_builtins(capsys):
     assert main(["objects"]) == 0
     names = capsys.readouterr().out.split()
     assert "duck" in names and "pet_bottle" in names
+
+
+def test_lengths_of_an_input_in_metres_print_in_millimetres(tmp_path, capsys):
+    path = tmp_path / "capsule_m.stl"
+    capsule = trimesh.creation.capsule(height=0.060, radius=0.015, count=[32, 32])
+    capsule.export(path)
+    assert main(["decompose", str(path)]) == 0
+    printed = capsys.readouterr().out
+    assert "lengths in mm" in printed
+    cylinder = next(line for line in printed.splitlines() if "elliptic_cylinder" in line)
+    # 15 mm reads with three significant figures, not as "0.01" or "0.02".
+    assert "15.0, 15.0" in cylinder or "14.9, 14.9" in cylinder
+    assert "RMS" in printed and "mm)" in printed
+    assert main(["plan", str(path), "--top", "1"]) == 0
+    printed = capsys.readouterr().out
+    assert "lengths in mm" in printed
+    row = printed.splitlines()[-1]
+    assert float(row.split()[8]) == pytest.approx(30.0, rel=0.02)  # the opening, mm
+    assert "30.0" in row.split()[8]  # three significant figures at least
