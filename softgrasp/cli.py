@@ -120,14 +120,21 @@ def add_decompose(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
     _add_cloud_options(p)
 
 
+COLORED_MESH_SUFFIXES = (".ply", ".obj", ".off", ".glb")
+"""Formats that keep a mesh's face colours (STL does not)."""
+
+
 def run_decompose(args: argparse.Namespace) -> int:
-    from .outputs import check_writable, write_json
+    from .outputs import FIGURE_SUFFIXES, check_outputs, write_json
     from .report import segmentation_to_dict
     from .segmentation import decompose
+    from .surface import CLOUD_SUFFIXES, is_cloud_file
 
+    colored = CLOUD_SUFFIXES if is_cloud_file(args.input) else COLORED_MESH_SUFFIXES
     outputs = [p for p in (args.json, args.figure, args.colored_mesh) if p]
-    for path in outputs:  # before the work, so a mistake costs nothing
-        check_writable(path, args.force)
+    # Before the work, so a mistake costs nothing.
+    check_outputs([(args.json, ()), (args.figure, FIGURE_SUFFIXES),
+                   (args.colored_mesh, colored)], args.force, inputs=[args.input])
     surface = _load_input(args)
     result = decompose(surface, threshold=_area(args.threshold, surface),
                        progress=not args.quiet)
@@ -220,15 +227,15 @@ def run_plan(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .gripper import DEFAULT_GRIPPER, load_gripper
-    from .outputs import check_writable, write_json
+    from .outputs import FIGURE_SUFFIXES, check_outputs, write_json
     from .plan_json import plan_to_dict
     from .planner import PlanSettings, plan
 
     if args.top < 1:
         raise ValueError(f"--top: must be at least 1, got {args.top}")
     outputs = [p for p in (args.json, args.figure) if p]
-    for path in outputs:
-        check_writable(path, args.force)
+    check_outputs([(args.json, ()), (args.figure, FIGURE_SUFFIXES)], args.force,
+                  inputs=[args.input, args.gripper])
     surface = _load_input(args)
     gripper = load_gripper(args.gripper, surface.units) if args.gripper else DEFAULT_GRIPPER
     depth = None if args.depth is None else args.depth * surface.scale
@@ -340,11 +347,11 @@ def add_view(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
 
 
 def run_view(args: argparse.Namespace) -> int:
-    from .outputs import check_writable
-    from .surface import load_mesh
+    from .outputs import check_outputs
+    from .surface import CLOUD_SUFFIXES, load_mesh
     from .surface.views import render_view
 
-    check_writable(args.out, args.force)
+    check_outputs([(args.out, CLOUD_SUFFIXES)], args.force, inputs=[args.input])
     mesh = load_mesh(args.input, args.units)
     s = mesh.scale
 
@@ -479,10 +486,9 @@ def add_simulate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
 
 
 def run_simulate(args: argparse.Namespace) -> int:
-    from .outputs import check_writable, write_json
+    from .outputs import check_outputs, write_json
 
-    if args.json:
-        check_writable(args.json, args.force)
+    check_outputs([(args.json, ())], args.force, inputs=[args.plan])
     try:
         from .simulate import simulate_plan
 
@@ -542,6 +548,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return COMMANDS[args.command][1](args)
     except ValueError as exc:
         print(f"softgrasp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a full disk, a folder made read-only meanwhile: one line
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"softgrasp {args.command}: error: {where}{exc.strerror or exc}",
+              file=sys.stderr)
         return 2
 
 

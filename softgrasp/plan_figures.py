@@ -12,6 +12,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from .compare import distinct_grasps
+from .outputs import atomic_output
 from .planner import Candidate, PlanResult
 from .planner.pads import patch_load_points
 from .units import readable_units
@@ -199,7 +200,8 @@ def plot_candidates(result: PlanResult, candidates: Iterable[Candidate], path: s
     if suptitle:
         fig.suptitle(suptitle, fontsize=10, y=0.995)
     fig.tight_layout(rect=(0, 0, 1, 0.96 if suptitle else 1))
-    fig.savefig(path, dpi=130)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=130)
     plt.close(fig)
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .outputs import atomic_output
 from .segmentation import Segmentation
 from .shapes import GRASPABLE_TYPES
 
@@ -101,5 +102,6 @@ def plot_segmentation(result: Segmentation, path: str, title: str | None = None,
     ax.set_title(title or f"{surface.source}: {len(result.segments)} quadric regions "
                  f"from {surface.element_count} {surface.element_name}")
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=130)
     plt.close(fig)

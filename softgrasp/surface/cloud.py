@@ -42,6 +42,7 @@ import trimesh
 from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
+from ..outputs import atomic_output
 from ..parameters import check_parameters, parameter
 from ..shapes import ELLIPSOID, ELLIPTIC_CYLINDER
 from ..units import unit_scale
@@ -537,5 +538,6 @@ def write_cloud(path: str | os.PathLike, points: ArrayLike, normals: ArrayLike |
         pcd.normals = o3d.utility.Vector3dVector(np.asarray(normals, float))
     if colors is not None:
         pcd.colors = o3d.utility.Vector3dVector(np.asarray(colors, float))
-    if not o3d.io.write_point_cloud(os.fspath(path), pcd):
-        raise ValueError(f"{path}: open3d could not write the cloud (unsupported suffix?)")
+    with atomic_output(path) as tmp:
+        if not o3d.io.write_point_cloud(tmp, pcd):
+            raise ValueError(f"{path}: open3d could not write the cloud (unsupported suffix?)")

@@ -14,6 +14,7 @@ import numpy as np
 import trimesh
 
 from ..moments import triangle_moments
+from ..outputs import atomic_output
 from ..units import unit_scale
 from .base import ObjectProperties, SurfaceError, SurfaceGraph, normalising_frame
 from .bodies import mesh_mass_properties
@@ -144,7 +145,8 @@ class MeshSurface:
         rgba = (np.asarray(colors) * 255).astype(np.uint8)
         out = trimesh.Trimesh(self.mesh.vertices / self.scale, self.mesh.faces,
                               face_colors=rgba, process=False)
-        out.export(path)
+        with atomic_output(path) as tmp:
+            out.export(tmp)
 
 
 def dual_edges(mesh: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -31,9 +31,10 @@ from __future__ import annotations
 import csv
 import json
 import os
-from collections.abc import Callable, Sequence
-from typing import IO, Any
+from collections.abc import Sequence
+from typing import Any
 
+from ..outputs import atomic_write, stale_temporary
 from .config import PARAMETERS, PointTask
 
 __all__ = ["OWN_FILES", "SweepStore", "atomic_write", "format_value"]
@@ -41,31 +42,6 @@ __all__ = ["OWN_FILES", "SweepStore", "atomic_write", "format_value"]
 OWN_FILES = ("manifest.json", "results.csv", "points.csv", "failures.csv", "parts")
 TOOL = "softgrasp sweep"
 _DONE, _FAILED = ".json", ".failed.json"
-
-
-def atomic_write(path: str, write: Callable[[IO[Any]], object], text: bool = True) -> None:
-    """Call ``write(fh)`` on a temporary file, fsync it and rename it to ``path``."""
-    tmp = f"{path}.tmp-{os.getpid()}"
-    options: dict = {"newline": "", "encoding": "utf-8"} if text else {}
-    with open(tmp, "w" if text else "wb", **options) as fh:
-        write(fh)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    _fsync_dir(os.path.dirname(path) or ".")
-
-
-def _fsync_dir(path: str) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # some filesystems do not sync folders; the rename is still atomic
-        pass
-    finally:
-        os.close(fd)
 
 
 def format_value(value: Any) -> str:
@@ -104,7 +80,7 @@ class SweepStore:
         self.previous = self._previous_manifest(force)
         os.makedirs(self.parts, exist_ok=True)
         for name in os.listdir(self.parts):  # leftovers of a write that was cut short
-            if ".tmp-" in name:
+            if stale_temporary(name):  # never another live process's write in progress
                 os.remove(os.path.join(self.parts, name))
 
     def _previous_manifest(self, force: bool):
