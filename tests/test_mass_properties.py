@@ -13,6 +13,7 @@ import trimesh
 from softgrasp.cli import main
 from softgrasp.objects import builtin_object
 from softgrasp.planner import PlanSettings, plan
+from softgrasp.segmentation import decompose
 from softgrasp.surface import bodies as bodies_module
 from softgrasp.surface import load_mesh
 from softgrasp.surface.orientation import repair_orientation
@@ -144,21 +145,46 @@ def stray_triangle_scene():
     return box, trimesh.util.concatenate([box, stray])
 
 
-def test_a_stray_triangle_is_left_out_of_the_mass_and_reported():
+def two_boxes_scene():
+    box = trimesh.creation.box((40.0, 30.0, 20.0))
+    other = trimesh.creation.box((10.0, 10.0, 10.0))
+    other.apply_translation([200.0, 0.0, 0.0])  # apart, and 8 % of the area: not stray
+    return box, trimesh.util.concatenate([box, other])
+
+
+def test_a_stray_triangle_is_dropped_on_loading_and_reported():
     box, scene = stray_triangle_scene()
+    surface = load_mesh(scene, units="mm")
+    assert len(surface.mesh.faces) == len(box.faces)
+    assert surface.summary()["dropped_stray_faces"] == 1
+    assert "1 faces of stray pieces dropped" in surface.describe()
     alone = load_mesh(box, units="mm").mass_properties(1000.0)
-    props = load_mesh(scene, units="mm").mass_properties(1000.0)
+    props = surface.mass_properties(1000.0)
+    assert props.torque_scale == pytest.approx(alone.torque_scale)
+    assert props.mass == pytest.approx(alone.mass)
+    # Nor does the speck set the default threshold (it scales with the object's size).
+    assert decompose(surface).threshold == pytest.approx(
+        decompose(load_mesh(box, units="mm")).threshold)
+
+
+def test_a_second_body_apart_is_left_out_of_the_mass_and_reported():
+    box, scene = two_boxes_scene()
+    surface = load_mesh(scene, units="mm")
+    assert surface.dropped_stray == 0  # too large to be a speck: kept in the surface
+    alone = load_mesh(box, units="mm").mass_properties(1000.0)
+    props = surface.mass_properties(1000.0)
     assert (props.bodies, props.bodies_used) == (2, 1)
     assert props.torque_scale == pytest.approx(alone.torque_scale)
     assert props.mass == pytest.approx(alone.mass)
-    assert any("1 of 2 bodies (1 faces)" in note for note in props.notes)
-    everything = load_mesh(scene, units="mm").mass_properties(1000.0, bodies="all")
-    assert everything.bodies_used == 2 and everything.torque_scale > 2.9
+    assert any("1 of 2 bodies (12 faces)" in note for note in props.notes)
+    everything = surface.mass_properties(1000.0, bodies="all")
+    assert everything.bodies_used == 2 and everything.mass == pytest.approx(0.025)
+    assert everything.torque_scale > 0.15
 
 
 def test_the_plan_json_says_where_mass_and_centre_came_from(tmp_path, capsys):
-    _, scene = stray_triangle_scene()
-    path = tmp_path / "box_and_stray.stl"
+    _, scene = two_boxes_scene()
+    path = tmp_path / "two_boxes.stl"
     scene.export(path)
     out = tmp_path / "plan.json"
     assert main(["plan", str(path), "--units", "mm", "--json", str(out), "--quiet"]) == 0

@@ -29,11 +29,12 @@ from scipy.sparse import csgraph
 
 from .base import ObjectProperties
 
-__all__ = ["BODY_CHOICES", "Body", "mesh_bodies", "mesh_mass_properties"]
+__all__ = ["BODY_CHOICES", "STRAY_AREA", "Body", "mesh_bodies", "mesh_mass_properties",
+           "stray_faces", "touching_groups"]
 
 BODY_CHOICES = ("main", "all")
 TOUCH_TOLERANCE = 0.01
-"""Bounding boxes closer than this fraction of the mesh's diagonal belong to one object."""
+"""Bounding boxes closer than this fraction of the larger one's diagonal touch."""
 
 
 @dataclass(frozen=True)
@@ -93,13 +94,48 @@ def _volume(body: Body) -> float:
     return 0.0 if body.closure == "flat" else float(body.solid.volume)
 
 
-def _objects(bodies: list[Body], diagonal: float) -> np.ndarray:
-    """A label per body: bodies whose bounding boxes touch (transitively) share one."""
+def touching_groups(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """A label per box (rows of ``lo``, ``hi``): boxes that touch, within
+    :data:`TOUCH_TOLERANCE` of the larger one's diagonal, share one (transitively)."""
+    diagonal = np.linalg.norm(hi - lo, axis=1)
+    gap = TOUCH_TOLERANCE * np.maximum(diagonal[:, None], diagonal[None])
+    touch = np.all((lo[:, None] <= hi[None] + gap[..., None])
+                   & (lo[None] <= hi[:, None] + gap[..., None]), axis=2)
+    return csgraph.connected_components(sparse.csr_matrix(touch), directed=False)[1]
+
+
+def _objects(bodies: list[Body]) -> np.ndarray:
     lo = np.array([b.vertices.min(axis=0) for b in bodies])
     hi = np.array([b.vertices.max(axis=0) for b in bodies])
-    gap = TOUCH_TOLERANCE * diagonal
-    touch = np.all((lo[:, None] <= hi[None] + gap) & (lo[None] <= hi[:, None] + gap), axis=2)
-    return csgraph.connected_components(sparse.csr_matrix(touch), directed=False)[1]
+    return touching_groups(lo, hi)
+
+
+STRAY_AREA = 0.01
+"""Pieces apart from the main object with less than this share of the surface area are
+stray (a scan's specks, a modelling leftover) and dropped on loading."""
+
+
+def stray_faces(mesh: trimesh.Trimesh) -> np.ndarray:
+    """A mask of the faces of stray pieces: apart from the main object (the touching
+    pieces of largest area) and together under :data:`STRAY_AREA` of the area."""
+    n = len(mesh.faces)
+    components = trimesh.graph.connected_components(mesh.face_adjacency, nodes=np.arange(n),
+                                                    min_len=1, engine="scipy")
+    if len(components) < 2:
+        return np.zeros(n, dtype=bool)
+    corners = mesh.vertices[mesh.faces]
+    lo = np.array([corners[c].reshape(-1, 3).min(axis=0) for c in components])
+    hi = np.array([corners[c].reshape(-1, 3).max(axis=0) for c in components])
+    area = np.array([mesh.area_faces[c].sum() for c in components])
+    labels = touching_groups(lo, hi)
+    group_area = np.bincount(labels, area)
+    main = int(np.argmax(group_area))
+    stray = np.zeros(n, dtype=bool)
+    for label in np.flatnonzero(group_area < STRAY_AREA * area.sum()):
+        if label != main:
+            for c in np.flatnonzero(labels == label):
+                stray[components[c]] = True
+    return stray
 
 
 def _solid(bodies: list[Body]) -> tuple[float, np.ndarray, str, list[str]]:
@@ -168,8 +204,7 @@ def mesh_mass_properties(mesh: trimesh.Trimesh, density: float, bodies: str = "m
         raise ValueError(f"bodies: unknown value {bodies!r}; expected one of "
                          f"{list(BODY_CHOICES)}")
     pieces = mesh_bodies(mesh)
-    diagonal = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
-    labels = _objects(pieces, diagonal)
+    labels = _objects(pieces)
     main = labels[0]  # the body of largest volume sits in the main object
     used = np.ones(len(pieces), dtype=bool) if bodies == "all" else labels == main
     chosen = [b for b, u in zip(pieces, used, strict=True) if u]

@@ -17,7 +17,7 @@ from ..moments import triangle_moments
 from ..outputs import atomic_output
 from ..units import unit_scale
 from .base import ObjectProperties, SurfaceError, SurfaceGraph, normalising_frame
-from .bodies import mesh_mass_properties
+from .bodies import mesh_mass_properties, stray_faces
 from .colliders import MeshCollider
 from .orientation import OrientationRepair, repair_orientation
 
@@ -52,6 +52,9 @@ class MeshSurface:
         Faces repeating another face's vertices removed.
     orientation : OrientationRepair
         Faces re-wound to agree with their neighbours, and pieces turned outward.
+    dropped_stray : int
+        Faces of stray pieces removed: apart from the object and together under 1 % of
+        its area (:func:`softgrasp.surface.bodies.stray_faces`).
     """
 
     mesh: trimesh.Trimesh
@@ -61,6 +64,7 @@ class MeshSurface:
     dropped_degenerate: int = 0
     dropped_duplicate: int = 0
     orientation: OrientationRepair = field(default_factory=OrientationRepair)
+    dropped_stray: int = 0
     extra: dict = field(default_factory=dict)
 
     element_name = "faces"
@@ -122,6 +126,7 @@ class MeshSurface:
             "merged_vertices": self.merged_vertices,
             "dropped_degenerate_faces": self.dropped_degenerate,
             "dropped_duplicate_faces": self.dropped_duplicate,
+            "dropped_stray_faces": self.dropped_stray,
             "rewound_faces": self.orientation.rewound_faces,
             "inverted_bodies": self.orientation.inverted_bodies,
             "non_orientable_edges": self.orientation.non_orientable_edges,
@@ -134,9 +139,11 @@ class MeshSurface:
         rewound = (f"; {o.rewound_faces} faces re-wound to face outward"
                    + (f" ({o.inverted_bodies} bodies were inside out)" if o.inverted_bodies
                       else "") if o.changed else "")
+        stray = (f", {self.dropped_stray} faces of stray pieces dropped" if self.dropped_stray
+                 else "")
         return (f"{self.source}: {len(self.mesh.faces)} faces ({self.merged_vertices} "
                 f"vertices merged, {self.dropped_degenerate} degenerate and "
-                f"{self.dropped_duplicate} duplicate faces dropped{rewound})")
+                f"{self.dropped_duplicate} duplicate faces dropped{stray}{rewound})")
 
     def region_fields(self, elements: np.ndarray, segment: Any) -> dict:
         return {"face_count": int(len(elements))}
@@ -231,9 +238,14 @@ def load_mesh(source: str | os.PathLike | trimesh.Trimesh, units: str | None = N
     vertices, faces = _validated_arrays(name, vertices, faces)
     mesh = trimesh.Trimesh(vertices * scale, faces, process=False, validate=False)
     merged, n_degenerate, n_duplicate = _clean(name, mesh)
+    stray = stray_faces(mesh)
+    if stray.any():
+        mesh.update_faces(~stray)
+        mesh.remove_unreferenced_vertices()
     orientation = repair_orientation(mesh)
     mesh.metadata.update({"name": str(name), "units": units})
-    return MeshSurface(mesh, units, str(name), merged, n_degenerate, n_duplicate, orientation)
+    return MeshSurface(mesh, units, str(name), merged, n_degenerate, n_duplicate, orientation,
+                       int(stray.sum()))
 
 
 def _validated_arrays(name, vertices, faces):
