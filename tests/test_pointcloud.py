@@ -219,3 +219,18 @@ def test_json_has_point_counts_and_no_face_counts():
     coarser = result.at(result.threshold * 4)  # reading the tree works for clouds
     assert len(coarser.segments) <= len(result.segments)
     assert sum(s.element_count for s in coarser.segments) == len(result.surface.points)
+
+
+def test_a_cloud_saved_five_times_over_is_the_cloud_once():
+    from softgrasp.segmentation import decompose
+    from softgrasp.surface import load_cloud
+
+    rng = np.random.default_rng(3)
+    sphere = rng.normal(size=(3000, 3))
+    sphere = 20.0 * sphere / np.linalg.norm(sphere, axis=1, keepdims=True)
+    once = load_cloud(sphere, units="mm")
+    five = load_cloud(np.tile(sphere, (5, 1)), units="mm")
+    merge = next(s for s in five.steps if s["step"] == "merge_duplicate_points")
+    assert merge["removed"] == 4 * 3000
+    assert np.array_equal(five.points, once.points)
+    assert len(decompose(five).segments) == len(decompose(once).segments)

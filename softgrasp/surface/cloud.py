@@ -11,6 +11,7 @@ converted to metres once, and outputs report lengths in the input's units.
 
 Cleaning, in this order, each step recorded in :attr:`CloudSurface.steps`:
 
+0. duplicate points merged (positions within :data:`DUPLICATE_TOL` of the extent);
 1. statistical outlier removal (open3d): a point goes when its mean distance to its
    ``outlier_neighbors`` nearest points exceeds the cloud's mean of that by
    ``outlier_std`` standard deviations;
@@ -377,6 +378,7 @@ def load_cloud(source: Any, units: str | None = None, settings: CloudSettings | 
     points = points * scale
     normals = _usable_normals(normals, steps)
     _check_extent(name, points)
+    points, normals = _merged_duplicates(points, normals, steps)
     cloud = _cleaned(name, points, normals, settings, units, steps)
     return _surface(name, cloud, normals is not None, settings, units, steps, n_read)
 
@@ -396,6 +398,23 @@ def _finite_points(name, points, normals, settings, steps):
                       "remaining": int(len(points))})
     _check_count(name, len(points), "in the input")
     return points, normals
+
+
+DUPLICATE_TOL = 1e-9
+"""Points closer than this fraction of the cloud's extent are one point measured twice."""
+
+
+def _merged_duplicates(points, normals, steps):
+    """One point per position: a cloud saved several times over (or merged scans of one
+    view) would otherwise give zero-area cells and thousands of regions."""
+    extent = float(np.ptp(points, axis=0).max())
+    keys = np.round((points - points.min(axis=0)) / (DUPLICATE_TOL * extent))
+    first = np.sort(np.unique(keys, axis=0, return_index=True)[1])
+    if len(first) == len(points):
+        return points, normals
+    steps.append({"step": "merge_duplicate_points", "removed": int(len(points) - len(first)),
+                  "remaining": int(len(first))})
+    return points[first], None if normals is None else normals[first]
 
 
 def _usable_normals(normals, steps):
