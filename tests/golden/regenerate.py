@@ -22,8 +22,9 @@ def main() -> None:
     for name in golden_cases():
         document = golden_document(name)
         path = os.path.join(GOLDEN_DIR, f"plan_{name}.json.gz")
-        with gzip.open(path, "wt", encoding="utf-8") as fh:
-            json.dump(document, fh, indent=1, sort_keys=True)
+        text = json.dumps(document, indent=1, sort_keys=True).encode("utf-8")
+        with open(path, "wb") as fh:  # mtime 0: the same plan gives the same bytes
+            fh.write(gzip.compress(text, mtime=0))
         print(f"wrote {path}: {len(document['candidates'])} candidates")
 
 
