@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ._validation import finite_point
+
 __all__ = ["Constraint", "check_parameters", "declared_parameters", "parameter"]
 
 KINDS = ("float", "int", "vector", "position", "choice", "bool", "plane")
@@ -118,13 +120,7 @@ class Constraint:
         return vector / norm
 
     def _position(self, name, value, error):
-        try:
-            point = np.array(value, dtype=float).reshape(3)
-        except (TypeError, ValueError):
-            raise error(f"{name}: must be {self.describe_bound()}, got {value!r}") from None
-        if not np.isfinite(point).all():
-            raise error(f"{name}: must be {self.describe_bound()}, got {value!r}")
-        return point
+        return finite_point(name, value, error, self.describe_bound())
 
     def _choice(self, name, value, error):
         if value not in self.choices:

@@ -58,7 +58,7 @@ def test_camera_from_angles_and_bad_cameras():
                     resolution=(20, 20))
     with pytest.raises(ValueError, match="noise: must be a non-negative number"):
         render_view(sphere_mm(), units="mm", noise=-1.0)
-    with pytest.raises(ValueError, match="camera: must be 3 numbers"):
+    with pytest.raises(ValueError, match="camera: must be three finite numbers"):
         render_view(sphere_mm(), units="mm", camera=[1.0, 2.0])
 
 

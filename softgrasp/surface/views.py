@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import positive_finite_float
+from .._validation import finite_point, positive_finite_float
 from ..units import unit_scale
 from .cloud import CloudSettings, CloudSurface, load_cloud, write_cloud
 from .mesh import MeshSurface, load_mesh
@@ -213,10 +213,4 @@ def _first_hits(mesh, camera: np.ndarray, directions: np.ndarray):
 
 
 def _vector(name, value) -> np.ndarray:
-    try:
-        v = np.asarray(value, dtype=float).reshape(3)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: must be 3 numbers, got {value!r}") from None
-    if not np.isfinite(v).all():
-        raise ValueError(f"{name}: must be finite, got {value!r}")
-    return v
+    return finite_point(name, value)
