@@ -131,3 +131,26 @@ def test_every_candidate_is_evaluated_with_its_own_pads():
                                  result.gripper, result.settings.resolution).area
                      for sign in (1.0, -1.0)]
             assert min(abs(contact.area - a) for a in areas) <= 1e-9 * contact.area, c.index
+
+
+def test_a_d_shaped_prism_is_evaluated_where_each_pad_lands():
+    """A half-cylinder standing on its end: closing across the flat side puts one pad on
+    the curved face (a strip) and its twin on the flat face (the whole pad, uniform)."""
+    from softgrasp.objects.household import _prism
+    from softgrasp.surface import load_mesh
+
+    angle = np.linspace(-np.pi / 2, np.pi / 2, 25)
+    d_shape = _prism(np.column_stack([20 * np.cos(angle), 20 * np.sin(angle)]), 60.0)
+    result = plan(load_mesh(d_shape, "mm"), settings=PlanSettings(support="none"))
+    across = [c for c in result.candidates if c.status == "ok"
+              and c.surface == "elliptic_cylinder" and abs(c.closing[0]) > 0.99]
+    assert across
+    g = DEFAULT_GRIPPER
+    for c in across:
+        assert c.opening == pytest.approx(0.020, rel=1e-6)  # from the flat face to the apex
+        flat = next(ct for ct in c.contacts if ct.normal @ [1.0, 0.0, 0.0] > 0.99)
+        curved = next(ct for ct in c.contacts if ct is not flat)
+        assert flat.area == pytest.approx(g.pad_width * g.pad_height, rel=1e-3)
+        assert flat.en == pytest.approx(
+            eccentricity_rectangle(g.pad_width / 2, g.pad_height / 2), rel=1e-2)
+        assert curved.area < 0.6 * flat.area  # a strip across the curve
