@@ -234,7 +234,14 @@ class CloudSurface:
         if self.reconstruction is not None:
             return mesh_mass_properties(self.reconstruction, density, bodies, mass,
                                         center_of_mass)
-        hull = trimesh.convex.convex_hull(self.points)
+        with np.errstate(invalid="ignore", divide="ignore"):  # trimesh's 0/0 centroid
+            try:
+                hull = trimesh.convex.convex_hull(self.points)
+            except Exception:  # qhull on a flat cloud: a sheet, with no volume to give
+                hull = None
+            flat = hull is None or not hull.volume > 0
+        if flat:
+            return _flat_cloud_properties(self.points, density, mass, center_of_mass)
         props = mesh_mass_properties(hull, density, "all", mass, center_of_mass)
         return replace(props,
                        center_source=props.center_source if center_of_mass is not None
@@ -543,6 +550,18 @@ def segment_coverage(segment: Any, points: np.ndarray) -> float | None:
                          .astype(np.int64), 0, sectors - 1)
         return float(len(np.unique(sector)) / sectors)
     return None
+
+
+def _flat_cloud_properties(points: np.ndarray, density: float, mass: float | None,
+                           center_of_mass: np.ndarray | None) -> ObjectProperties:
+    center = points.mean(axis=0) if center_of_mass is None else np.asarray(center_of_mass)
+    scale = float(np.max(np.linalg.norm(points - center, axis=1)))
+    return ObjectProperties(
+        center, "given" if center_of_mass is not None else "surface", 0.0,
+        0.0 if mass is None else float(mass), density, scale,
+        mass_source="given" if mass is not None else "none",
+        notes=("the points lie in one plane: a sheet with no volume, so no mass (give the "
+               "mass and centre if known)",))
 
 
 def write_cloud(path: str | os.PathLike, points: ArrayLike, normals: ArrayLike | None = None,

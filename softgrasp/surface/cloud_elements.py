@@ -69,6 +69,16 @@ def open3d_quiet() -> types.ModuleType:
     return o3d
 
 
+FLAT_RATIO = 1e-6
+"""A cloud whose thickness (smallest principal spread) is below this fraction of its
+largest is flat."""
+
+
+def _is_flat(points: np.ndarray) -> bool:
+    spread = np.linalg.svd(points - points.mean(axis=0), compute_uv=False)
+    return bool(spread[-1] <= FLAT_RATIO * spread[0])
+
+
 def estimate_normals(cloud: open3d.geometry.PointCloud, tree: cKDTree, k: int) -> np.ndarray:
     o3d = open3d_quiet()
     points = np.asarray(cloud.points)
@@ -77,7 +87,12 @@ def estimate_normals(cloud: open3d.geometry.PointCloud, tree: cKDTree, k: int) -
     normals = np.asarray(cloud.normals, dtype=np.float64).copy()
     n = len(points)
     k_orient = min(k, 10)  # the propagation's graph; more only costs time
-    if n <= ORIENT_SUBSAMPLE:
+    if _is_flat(points):
+        # open3d's propagation triangulates with qhull, which fails on a flat cloud; one
+        # plane needs no propagation: every normal to the side of the plane's normal.
+        plane_normal = np.linalg.svd(points - points.mean(axis=0), full_matrices=False)[2][-1]
+        normals[normals @ plane_normal < 0] *= -1
+    elif n <= ORIENT_SUBSAMPLE:
         cloud.orient_normals_consistent_tangent_plane(k_orient)
         normals = np.asarray(cloud.normals, dtype=np.float64).copy()
     else:

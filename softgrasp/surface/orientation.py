@@ -85,7 +85,15 @@ def _tree_parity(graph: sparse.csr_matrix, labels: np.ndarray) -> np.ndarray:
         parent[order[1:]] = pred[order[1:]]
     child = np.flatnonzero(parent != np.arange(n))
     parity = np.zeros(n, dtype=bool)
-    parity[child] = np.asarray(graph[parent[child], child]).ravel() == 2
+    if len(child) == 0:
+        return parity
+    # Each tree edge's weight, looked up among the graph's entries by (row, column).
+    coo = graph.tocoo()
+    keys = coo.row.astype(np.int64) * n + coo.col
+    order = np.argsort(keys)
+    where = order[np.searchsorted(keys, parent[child].astype(np.int64) * n + child,
+                                  sorter=order)]
+    parity[child] = coo.data[where] == 2
     # Pointer doubling: parity[i] is the parity from i up to ancestor[i]; each round
     # doubles the path, until every ancestor is a root (whose own parity is 0).
     ancestor = parent

@@ -174,11 +174,19 @@ def render_view(
                        loaded.units, float(noise), int(seed), loaded.source)
 
 
+MAX_PIXELS = 16_000_000
+"""Largest view, in pixels (4000 x 4000): about 1.6 GB of rays and hits."""
+
+
 def _pixel_rays(camera: np.ndarray, target: np.ndarray, resolution, fov_deg: float):
     """(w·h, 3) unit directions of a pinhole camera's pixel rays, row by row."""
     width, height = (int(v) for v in resolution)
     if width < 2 or height < 2:
         raise ValueError(f"resolution: must be at least 2 x 2 pixels, got {resolution!r}")
+    if width * height > MAX_PIXELS:
+        raise ValueError(f"resolution: {width} x {height} pixels is more than the "
+                         f"{MAX_PIXELS:,} a view may have (a ray per pixel takes about 100 "
+                         f"bytes; this one would need {width * height * 100 / 2**30:.1f} GiB)")
     if not 0 < fov_deg < 180:
         raise ValueError(f"fov_deg: must lie in (0, 180), got {fov_deg!r}")
     forward = target - camera
