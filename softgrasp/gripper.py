@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._vectors import cross3
 from .parameters import check_parameters, parameter
 from .units import factor, si_factor, unit_of, unit_scale
 
@@ -282,7 +283,7 @@ def gripper_boxes(gripper: Gripper, position: ArrayLike, approach: ArrayLike,
     position = np.asarray(position, dtype=float)
     a = np.asarray(approach, dtype=float)
     c = np.asarray(closing, dtype=float)
-    w = np.cross(a, c)
+    w = cross3(a, c)
     rotation = np.column_stack([c, w, a])
     tip = 0.5 * g.pad_height  # along approach, from the pad centre
     root = tip - g.finger_length

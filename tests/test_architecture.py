@@ -22,7 +22,7 @@ MAX_FUNCTION_LINES = 80
 STAGES = [
     ("foundation", ["softgrasp", "softgrasp._validation", "softgrasp.units",
                     "softgrasp.parameters", "softgrasp.records", "softgrasp.shapes",
-                    "softgrasp._kernels", "softgrasp.outputs"]),
+                    "softgrasp._kernels", "softgrasp.outputs", "softgrasp._vectors"]),
     ("geometry", ["softgrasp.moments", "softgrasp.objects", "softgrasp.gripper",
                   "softgrasp.surface"]),
     ("quadric fit", ["softgrasp.quadric"]),

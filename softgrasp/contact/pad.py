@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from softgrasp._validation import positive_finite_float
+from softgrasp._vectors import cross3
 
 __all__ = ["Pad", "positive_finite_float"]
 
@@ -82,8 +83,13 @@ class Pad:
 
     @property
     def height_axis(self) -> np.ndarray:
-        """(3,) unit vector ``normal x width_axis``."""
-        return np.cross(self.normal, self.width_axis)
+        """(3,) unit vector ``normal x width_axis`` (read-only; computed once)."""
+        axis = self.__dict__.get("_height_axis")
+        if axis is None:
+            axis = cross3(self.normal, self.width_axis)
+            axis.flags.writeable = False
+            object.__setattr__(self, "_height_axis", axis)
+        return axis
 
     def rotation(self) -> np.ndarray:
         """(3, 3) rows ``width_axis, height_axis, normal``: world -> pad coordinates."""

@@ -18,6 +18,7 @@ The contact normal is the pad normal (a flat Winkler pad pushes only along it).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import TYPE_CHECKING
 
@@ -45,7 +46,8 @@ if TYPE_CHECKING:
     from ..segmentation import Segment
 
 __all__ = ["FaceBounds", "ciocarlie_en", "faces_under_pad", "initial_pads", "patch_load_points",
-           "planned_contacts", "quadric_contact", "surface_contact", "tip_on_pad"]
+           "planned_contacts", "quadric_contact", "surface_contact", "tip_on_pad",
+           "with_quadric"]
 
 
 def ciocarlie_en(area: float) -> float:
@@ -244,13 +246,11 @@ def patch_load_points(patch: ContactPatch) -> tuple[np.ndarray, np.ndarray]:
 
 def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: Pad,
                     gripper: Gripper, resolution: int,
-                    bounds: FaceBounds | None = None,
-                    contact_model: str = "mesh") -> ContactResult:
+                    bounds: FaceBounds | None = None) -> ContactResult:
     """One pad's Winkler patch on the surface (its triangles, or the region's quadric
-    when it has none), with the quadric's patch beside it; ``bounds`` of the surface's
-    contact mesh, when given, speed up finding the triangles under the pad;
-    ``contact_model = "quadric"`` judges the quadric's closed form at its tip (see
-    :func:`quadric_contact`)."""
+    when it has none); ``bounds`` of the surface's contact mesh, when given, speed up
+    finding the triangles under the pad. The quadric's patch is left out (``quadric`` is
+    None): :func:`with_quadric` adds it to the grasps that are evaluated."""
     mesh = surface.contact_mesh
     if mesh is not None:
         patch = _mesh_patch(mesh, pad, gripper, resolution,
@@ -264,8 +264,6 @@ def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: P
     area = float(patch.area)
     elliptic = (patch.in_contact and not patch.clipped
                 and posture.surface not in (ELLIPTIC_CYLINDER, PLANE_PAIR))
-    face_points = (surface.element_points(segment.elements) if posture.surface == PLANE_PAIR
-                   else None)
     return ContactResult(
         point=np.asarray(patch.center_of_pressure, dtype=float),
         normal=np.asarray(pad.normal, dtype=float),
@@ -277,7 +275,23 @@ def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: P
         clipped=bool(patch.clipped),
         slide_offset=float(patch.slide_offset),
         seen_fraction=seen,
-        quadric=quadric_contact(segment, posture, pad, gripper, resolution, face_points,
-                                at_tip=contact_model == "quadric"),
         patch=patch,
     )
+
+
+def with_quadric(surface: Surface, segment: Segment, posture: Posture,
+                 contact: ContactResult, gripper: Gripper, resolution: int,
+                 contact_model: str = "mesh") -> ContactResult:
+    """``contact`` with the fitted quadric's patch beside it (:func:`quadric_contact`);
+    ``contact_model = "quadric"`` judges the closed form at the quadric's tip.
+
+    Computed only for grasps that reach the quality stage: a third of a pad's cost on a
+    low-poly mesh, and nothing reads it on a grasp that collides."""
+    pad = contact.patch.pad if contact.patch is not None else None
+    if pad is None:
+        return contact
+    face_points = (surface.element_points(segment.elements) if posture.surface == PLANE_PAIR
+                   else None)
+    quadric = quadric_contact(segment, posture, pad, gripper, resolution, face_points,
+                              at_tip=contact_model == "quadric")
+    return dataclasses.replace(contact, quadric=quadric)

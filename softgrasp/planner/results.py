@@ -99,6 +99,8 @@ class ContactResult:
         Point clouds only: the fraction of the patch's load (its interpenetration
         integral) on surface within reach of an observed point; None for meshes.
     quadric : QuadricContact or None
+        The same pad's patch on the region's fitted quadric; computed for candidates that
+        reach the quality stage (status ``"ok"``), None on the others.
     patch : softgrasp.contact.ContactPatch or None
         The full patch (grid, interpenetration), for figures.
     """

@@ -38,7 +38,7 @@ from ..gripper import Gripper, gripper_boxes
 from ..postures import Posture
 from ..surface import Collider, ObjectProperties, Surface
 from .collide import CollisionReport, check_gripper
-from .pads import FaceBounds, initial_pads, planned_contacts, surface_contact
+from .pads import FaceBounds, initial_pads, planned_contacts, surface_contact, with_quadric
 from .results import Candidate, GraspQuality
 from .score import grasp_quality, ranking_key
 from .settings import PlanSettings
@@ -146,11 +146,10 @@ def place_pads(ev: Evaluation, segment: Segment, first: Posture) -> PadPlacement
     """Slide both pads of ``first`` onto the surface and press them (the patches)."""
     g = ev.gripper
     t0 = time.perf_counter()
-    # A plane pair's second pad presses its own face.
-    segments = (segment, segment if first.partner_id is None else ev.segments[first.partner_id])
+    segments = _pad_segments(ev, segment, first)
     bounds = ev.face_bounds
     contacts = tuple(surface_contact(ev.surface, own, first, pad, g, ev.settings.resolution,
-                                     bounds, ev.settings.contact_model)
+                                     bounds)
                      for own, pad in zip(segments, initial_pads(first, g), strict=True))
     ev.timings["patches"] += time.perf_counter() - t0
     if not all(ct.in_contact for ct in contacts):
@@ -178,6 +177,23 @@ def collide(ev: Evaluation, segment: Segment, first: Posture, placement: PadPlac
     report = check_gripper(ev.collider, boxes, ev.gripper.press_depth, ev.seam, ev.support)
     ev.timings["collision"] += time.perf_counter() - t0
     return report, boxes
+
+
+def _pad_segments(ev: Evaluation, segment: Segment, first: Posture) -> tuple:
+    """Each pad's region: a plane pair's second pad presses its own face."""
+    return (segment, segment if first.partner_id is None else ev.segments[first.partner_id])
+
+
+def add_quadric(ev: Evaluation, segment: Segment, first: Posture,
+                placement: PadPlacement) -> PadPlacement:
+    """The placement with each contact's quadric patch (for the grasps that are scored)."""
+    t0 = time.perf_counter()
+    contacts = tuple(with_quadric(ev.surface, own, first, contact, ev.gripper,
+                                  ev.settings.resolution, ev.settings.contact_model)
+                     for own, contact in zip(_pad_segments(ev, segment, first),
+                                             placement.contacts, strict=True))
+    ev.timings["patches"] += time.perf_counter() - t0
+    return dataclasses.replace(placement, contacts=contacts)
 
 
 def score(ev: Evaluation, placement: PadPlacement) -> GraspQuality:
@@ -237,7 +253,7 @@ def _evaluate_group(ev: Evaluation, postures, members) -> list:
                                       placement.status, placement.reason))
                           for i in pending]
     reports: dict = {}
-    quality = None
+    quality, scored = None, placement
     for index in pending:
         p = postures[index]
         sign = 1.0 if p.approach @ first.approach > 0 else -1.0
@@ -252,8 +268,10 @@ def _evaluate_group(ev: Evaluation, postures, members) -> list:
             results.append((index, _placed(ev, index, p, first, placement, "collision",
                                            reason, parts)))
             continue
-        quality = quality or score(ev, placement)
-        results.append((index, _placed(ev, index, p, first, placement, "ok", "evaluated",
+        if quality is None:
+            scored = add_quadric(ev, segment, first, placement)
+            quality = score(ev, scored)
+        results.append((index, _placed(ev, index, p, first, scored, "ok", "evaluated",
                                        quality=quality)))
     return results
 

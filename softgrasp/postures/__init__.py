@@ -24,10 +24,22 @@ def drop_repeats(postures: list, distance: float, angle_deg: float = 10.0,
 
     cosine = float(np.cos(np.radians(angle_deg)))
     kept: list = []
+    # The kept postures' fields as arrays, so each new posture is compared with all of
+    # them at once (the pairwise Python loop was quadratic in interpreted calls).
+    count = len(postures)
+    surfaces = np.empty(count, dtype=object)
+    positions, approaches, closings = (np.empty((count, 3)) for _ in range(3))
     for p in postures:
-        if not any(q.surface == p.surface and np.linalg.norm(q.position - p.position) < distance
-                   and q.approach @ p.approach > cosine
-                   and (q.closing @ p.closing if pad_swaps else abs(q.closing @ p.closing))
-                   > cosine for q in kept):
-            kept.append(p)
+        n = len(kept)
+        if n:
+            near = ((surfaces[:n] == p.surface)
+                    & (np.linalg.norm(positions[:n] - p.position, axis=1) < distance)
+                    & (approaches[:n] @ p.approach > cosine))
+            if near.any():
+                lines = closings[:n][near] @ p.closing
+                if np.any((lines if pad_swaps else np.abs(lines)) > cosine):
+                    continue
+        surfaces[n], positions[n], approaches[n], closings[n] = (p.surface, p.position,
+                                                                 p.approach, p.closing)
+        kept.append(p)
     return kept

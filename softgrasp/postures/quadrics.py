@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .._vectors import cross3
 from ..shapes import ELLIPSOID, ELLIPTIC_CYLINDER, GRASPABLE_TYPES
 
 if TYPE_CHECKING:
@@ -89,7 +90,7 @@ class Posture:
 
     @property
     def across(self) -> np.ndarray:
-        return np.cross(self.approach, self.closing)
+        return cross3(self.approach, self.closing)
 
     @property
     def opening(self) -> float:

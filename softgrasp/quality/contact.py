@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._vectors import cross3
+
 CONTACT_MODELS = ("frictionless", "hard", "soft")
 
 
@@ -64,7 +66,7 @@ def tangent_frame(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     axis[int(np.argmin(np.abs(normal)))] = 1.0
     t1 = axis - (axis @ normal) * normal
     t1 /= np.linalg.norm(t1)
-    t2 = np.cross(normal, t1)
+    t2 = cross3(normal, t1)
     return t1, t2
 
 

@@ -33,6 +33,7 @@ from softgrasp.quality.contact import (
     validate_torque_scale,
 )
 from softgrasp.quality.epsilon import NORMS
+from softgrasp.quality.polyhedral_pairs import two_contact_polyhedral
 
 _MAX_MINKOWSKI_POINTS = 200_000
 
@@ -49,9 +50,11 @@ class PolyhedralResult:
     status : str
         ``"optimal"`` or ``"not_force_closure"``.
     facets : int
-        Facets of the hull.
+        Facets of the hull (qhull), or for two soft contacts the facet normals enumerated
+        in closed form (:mod:`softgrasp.quality.polyhedral_pairs`; a superset of the
+        facets).
     points : int
-        Points handed to qhull.
+        Points handed to qhull, or the ``2 * edges`` linearized wrenches of two contacts.
     """
 
     value: float
@@ -90,7 +93,7 @@ def _hull_vertices(points: np.ndarray) -> np.ndarray:
 
 
 def ferrari_canny(contacts: Sequence[Contact], center: ArrayLike, torque_scale: float,
-                  norm: str = "L1", edges: int = 8) -> PolyhedralResult:
+                  norm: str = "L1", edges: int = 8, method: str = "auto") -> PolyhedralResult:
     """Polyhedral Ferrari–Canny epsilon with linearized friction cones (qhull).
 
     Parameters
@@ -104,6 +107,12 @@ def ferrari_canny(contacts: Sequence[Contact], center: ArrayLike, torque_scale: 
         Hull of the union (total normal force <= 1) or Minkowski sum (each <= 1).
     edges : int
         Boundary points per friction cone (>= 3); see the module docstring.
+    method : {"auto", "facet_pairs", "qhull"}
+        ``"qhull"``: the 6-D hull of the linearized wrenches. ``"facet_pairs"``: for two
+        soft contacts, the facets from two 3-D hulls in closed form
+        (:mod:`softgrasp.quality.polyhedral_pairs`; the same value to rounding, 20-90x
+        faster), falling back to qhull where it does not apply. ``"auto"`` (default) is
+        ``"facet_pairs"``.
 
     Returns
     -------
@@ -119,6 +128,13 @@ def ferrari_canny(contacts: Sequence[Contact], center: ArrayLike, torque_scale: 
     # The hull is taken where the wrenches are well scaled (``conditioning``): facets map
     # to facets, {n·x = o} to {(M n)·x' = o}, so the offsets come back exactly.
     frame = WrenchFrame.for_contacts(contacts, center, torque_scale)
+    if method not in ("auto", "facet_pairs", "qhull"):
+        raise ValueError(f"method must be 'auto', 'facet_pairs' or 'qhull', got {method!r}")
+    if len(contacts) == 2 and method != "qhull":  # the facets in closed form, no 6-D hull
+        pair = two_contact_polyhedral(contacts, frame, cone_directions(4, int(edges)), norm)
+        if pair is not None:
+            status = "optimal" if pair.closed else "not_force_closure"
+            return PolyhedralResult(pair.value, status, pair.candidates, 2 * int(edges))
     sets = linearized_wrenches(contacts, frame.center, frame.torque_scale, int(edges))
     if norm == "L1":
         points = np.concatenate([np.zeros((1, 6))] + sets)
