@@ -1489,6 +1489,59 @@ def cast_parallel_rays(x, y, height, twice_area, keep, i_low, count_i, j_low, co
     return ahead, behind_entry, behind_exit
 
 
+@njit(cache=True, error_model="numpy")
+def mesh_gap_grid(local, faces, xs, ys):
+    """:meth:`softgrasp.contact.gap.MeshGap.on_grid` in one compiled pass: the gap (ny, nx)
+    along +z from the grid ``xs`` x ``ys`` to the mesh of pad-frame vertices ``local``.
+
+    Each triangle's grid index ranges, its twice signed projected area and the casting of
+    :func:`cast_parallel_rays` with the same arithmetic as the numpy preparation it
+    replaces (the results are the same to the bit); the preparation cost more than the
+    casting on the few hundred faces under a pad.
+    """
+    nx, ny = len(xs), len(ys)
+    count = faces.shape[0]
+    x = np.empty((count, 3))
+    y = np.empty((count, 3))
+    height = np.empty((count, 3))
+    for f in range(count):
+        for m in range(3):
+            v = faces[f, m]
+            x[f, m], y[f, m], height[f, m] = local[v, 0], local[v, 1], local[v, 2]
+    step_x = (xs[nx - 1] - xs[0]) / max(nx - 1, 1)
+    step_y = (ys[ny - 1] - ys[0]) / max(ny - 1, 1)
+    i_low = np.empty(count, dtype=np.int64)
+    j_low = np.empty(count, dtype=np.int64)
+    count_i = np.empty(count, dtype=np.int64)
+    count_j = np.empty(count, dtype=np.int64)
+    twice_area = np.empty(count)
+    keep = np.empty(count, dtype=np.int64)
+    kept = 0
+    for f in range(count):
+        x_min, x_max = min(x[f, 0], x[f, 1], x[f, 2]), max(x[f, 0], x[f, 1], x[f, 2])
+        y_min, y_max = min(y[f, 0], y[f, 1], y[f, 2]), max(y[f, 0], y[f, 1], y[f, 2])
+        i_low[f] = int(max(np.ceil((x_min - xs[0]) / step_x - 1e-9), 0.0))
+        i_high = min(np.floor((x_max - xs[0]) / step_x + 1e-9), nx - 1.0)
+        j_low[f] = int(max(np.ceil((y_min - ys[0]) / step_y - 1e-9), 0.0))
+        j_high = min(np.floor((y_max - ys[0]) / step_y + 1e-9), ny - 1.0)
+        count_i[f] = max(int(i_high) - i_low[f] + 1, 0)
+        count_j[f] = max(int(j_high) - j_low[f] + 1, 0)
+        twice_area[f] = ((x[f, 1] - x[f, 0]) * (y[f, 2] - y[f, 0])
+                         - (x[f, 2] - x[f, 0]) * (y[f, 1] - y[f, 0]))
+        if count_i[f] * count_j[f] > 0 and abs(twice_area[f]) > 1e-30:
+            keep[kept] = f
+            kept += 1
+    ahead, behind_entry, behind_exit = cast_parallel_rays(
+        x, y, height, twice_area, keep[:kept], i_low, count_i, j_low, count_j, xs, ys)
+    gap = np.empty((ny, nx))
+    for j in range(ny):
+        for i in range(nx):
+            node = j * nx + i
+            gap[j, i] = behind_entry[node] if behind_entry[node] > behind_exit[node] \
+                else ahead[node]
+    return gap
+
+
 # ---------------------------------------------------------------------------------------
 # Winkler patch integrals on a grid (contact patches)
 # ---------------------------------------------------------------------------------------

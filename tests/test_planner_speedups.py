@@ -99,3 +99,33 @@ def test_quadric_patch_only_on_scored_candidates():
             assert all(ct.quadric is not None and ct.quadric.en > 0 for ct in c.contacts)
         elif placed:
             assert all(ct.quadric is None for ct in c.contacts)
+
+
+@pytest.mark.parametrize("name", ["teddy", "random_urdfs/001", "mug"])
+def test_compiled_mesh_gap_is_the_numpy_reference_on_real_meshes(name):
+    """The one-pass compiled gap (index ranges, areas and casts in one kernel) equals the
+    vectorised numpy form to the bit on low-poly real meshes, pads in every direction."""
+    from softgrasp.contact import MeshGap, Pad
+    from softgrasp.contact._reference import mesh_gap_on_grid
+
+    pybullet_data = pytest.importorskip("pybullet_data")
+    import os
+
+    import trimesh
+
+    path = {"teddy": "teddy2_VHACD_CHs.obj", "mug": "objects/mug.obj",
+            "random_urdfs/001": "random_urdfs/001/001.obj"}[name]
+    mesh = trimesh.load(os.path.join(pybullet_data.getDataPath(), path), force="mesh")
+    rng = np.random.default_rng(2)
+    center = mesh.bounds.mean(axis=0)
+    size = float(np.ptp(mesh.bounds, axis=0).max())
+    for _ in range(12):
+        normal = rng.normal(size=3)
+        normal /= np.linalg.norm(normal)
+        across = np.cross(normal, rng.normal(size=3))
+        pad = Pad(center - 0.6 * size * normal + rng.normal(size=3) * 0.1 * size, normal,
+                  across, 0.4 * size, 0.3 * size)
+        xs, ys = np.linspace(-0.2 * size, 0.2 * size, 33), np.linspace(-0.15 * size,
+                                                                      0.15 * size, 25)
+        gap = MeshGap(mesh, pad)
+        assert np.array_equal(gap.on_grid(xs, ys), mesh_gap_on_grid(gap, xs, ys))

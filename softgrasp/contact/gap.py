@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from softgrasp._kernels import cast_parallel_rays
+from softgrasp._kernels import mesh_gap_grid
 from softgrasp.contact.pad import Pad
 
 if TYPE_CHECKING:
@@ -254,28 +254,11 @@ class MeshGap:
         return self._local
 
     def on_grid(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
-        """Gap on a regular grid ``xs`` x ``ys`` (increasing, evenly spaced), ``(ny, nx)``."""
-        xs, ys = np.asarray(xs, dtype=float), np.asarray(ys, dtype=float)
-        nx, ny = len(xs), len(ys)
-        corners = self._local[self._faces]  # (faces, 3 corners, 3 coordinates)
-        x, y, height = (np.ascontiguousarray(corners[..., k]) for k in range(3))
-        step_x = (xs[-1] - xs[0]) / max(nx - 1, 1)
-        step_y = (ys[-1] - ys[0]) / max(ny - 1, 1)
-        # Grid index ranges covered by each triangle's bounding box, clipped to the grid.
-        i_low = np.maximum(np.ceil((x.min(1) - xs[0]) / step_x - 1e-9), 0).astype(np.int64)
-        i_high = np.minimum(np.floor((x.max(1) - xs[0]) / step_x + 1e-9), nx - 1)
-        j_low = np.maximum(np.ceil((y.min(1) - ys[0]) / step_y - 1e-9), 0).astype(np.int64)
-        j_high = np.minimum(np.floor((y.max(1) - ys[0]) / step_y + 1e-9), ny - 1)
-        count_i = (i_high.astype(np.int64) - i_low + 1).clip(min=0)
-        count_j = (j_high.astype(np.int64) - j_low + 1).clip(min=0)
-        twice_area = (x[:, 1] - x[:, 0]) * (y[:, 2] - y[:, 0]) - (x[:, 2] - x[:, 0]) * (
-            y[:, 1] - y[:, 0]
-        )
-        # Triangles seen edge-on have no projected area; their neighbours cover the rays.
-        keep = np.flatnonzero((count_i * count_j > 0) & (np.abs(twice_area) > 1e-30))
-        if not len(keep):
-            return np.full((ny, nx), np.inf)
-        ahead, behind_entry, behind_exit = cast_parallel_rays(
-            x, y, height, twice_area, keep, i_low, count_i, j_low, count_j, xs, ys)
-        inside = behind_entry > behind_exit
-        return np.where(inside, behind_entry, ahead).reshape(ny, nx)
+        """Gap on a regular grid ``xs`` x ``ys`` (increasing, evenly spaced), ``(ny, nx)``.
+
+        Triangles seen edge-on have no projected area and are skipped (their neighbours
+        cover the rays); the numpy form of the same arithmetic is
+        :func:`softgrasp.contact._reference.mesh_gap_on_grid`."""
+        xs = np.ascontiguousarray(xs, dtype=float)
+        ys = np.ascontiguousarray(ys, dtype=float)
+        return mesh_gap_grid(self._local, self._faces, xs, ys)
