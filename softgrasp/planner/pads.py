@@ -221,8 +221,18 @@ def faces_under_pad(mesh: trimesh.Trimesh, pad: Pad,
     return under if near is None else near[under]
 
 
+CROP_FACES = 100_000
+"""Meshes with more faces than this are cropped to the faces under a pad before the ray
+casts; on smaller ones the compiled casts skip the faces off the grid faster than the
+crop finds them (the gaps are the same either way). Measured on the duck at 80k faces:
+the pads' patches 0.75 s uncropped against 1.15 s cropped; teddy 2.3 against 3.2 s."""
+
+
 def _mesh_patch(mesh: trimesh.Trimesh, pad: Pad, gripper: Gripper,
                 resolution: int, bounds: FaceBounds | None = None) -> ContactPatch:
+    if len(mesh.faces) <= CROP_FACES:
+        return contact_patch(mesh, pad, gripper.press_depth, resolution,
+                             slide_to_contact=True)
     under = faces_under_pad(mesh, pad, bounds)
     if len(under):
         cropped = trimesh.Trimesh(mesh.vertices, mesh.faces[under], process=False,
@@ -259,7 +269,7 @@ def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: P
         patch = quadric_contact_patch(segment.coefficients, pad, gripper.press_depth,
                                       resolution, slide_to_contact=True)
     seen = None
-    if patch.in_contact:
+    if patch.in_contact and surface.may_be_unseen:  # the load points cost a grid's worth
         seen = surface.seen_fraction(*patch_load_points(patch))
     area = float(patch.area)
     elliptic = (patch.in_contact and not patch.clipped

@@ -38,7 +38,14 @@ from ..gripper import Gripper, gripper_boxes
 from ..postures import Posture
 from ..surface import Collider, ObjectProperties, Surface
 from .collide import CollisionReport, check_gripper
-from .pads import FaceBounds, initial_pads, planned_contacts, surface_contact, with_quadric
+from .pads import (
+    CROP_FACES,
+    FaceBounds,
+    initial_pads,
+    planned_contacts,
+    surface_contact,
+    with_quadric,
+)
 from .results import Candidate, GraspQuality
 from .score import grasp_quality, ranking_key
 from .settings import PlanSettings
@@ -76,8 +83,11 @@ class Evaluation:
 
     @property
     def face_bounds(self) -> FaceBounds | None:
-        """The contact mesh's face bounds (built on first use; None without a mesh)."""
+        """The contact mesh's face bounds (built on first use; None without a mesh, or
+        for a mesh small enough not to be cropped, see :data:`pads.CROP_FACES`)."""
         mesh = self.surface.contact_mesh
+        if mesh is not None and len(mesh.faces) <= CROP_FACES:
+            return None
         if mesh is not None and (self._face_bounds is None or self._face_bounds.mesh
                                  is not mesh):
             self._face_bounds = FaceBounds(mesh)

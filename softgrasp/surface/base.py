@@ -220,6 +220,12 @@ class Surface(Protocol):
         """The elements the gripper must miss."""
         ...
 
+    @property
+    def may_be_unseen(self) -> bool:
+        """Whether some of the surface may never have been observed (a view's point
+        cloud), so that :meth:`seen_fraction` can be below 1; False for a mesh."""
+        ...
+
     def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:
         """Share of ``weights`` at ``points`` near observed surface; None if all is seen."""
         ...

@@ -220,6 +220,10 @@ class CloudSurface:
             return PointCollider(self.points)
         return MeshCollider(self.reconstruction)
 
+    @property
+    def may_be_unseen(self) -> bool:
+        return True
+
     def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:
         """Share of ``weights`` at ``points`` within :attr:`seen_radius` of an observed
         point. On a single view the far side of a region is the quadric's

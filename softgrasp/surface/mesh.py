@@ -117,6 +117,10 @@ class MeshSurface:
     def collider(self) -> MeshCollider:
         return MeshCollider(self.mesh)
 
+    @property
+    def may_be_unseen(self) -> bool:
+        return False
+
     def seen_fraction(self, points: np.ndarray, weights: np.ndarray) -> float | None:
         return None
 
