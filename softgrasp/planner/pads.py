@@ -143,9 +143,8 @@ def quadric_contact(segment: Segment, posture: Posture, pad: Pad, gripper: Gripp
     ``at_tip``: judge that fit about the quadric's tip, where the patch is
     (:func:`tip_on_pad`), rather than about the pad's centre. The two differ only on
     postures lifted clear of the support, whose tip is off the pad's centre; the planner
-    asks for it when the quality uses this patch (``contact_model = "quadric"``), while
-    the mesh mode's report keeps the centred test its pinned plans were made with
-    (``docs/contact_models.md``). The centre of pressure is at the tip either way.
+    always asks for it (``docs/contact_models.md``). The centre of pressure is at the tip
+    either way.
     """
     if posture.surface == PLANE_PAIR and face_points is not None:
         return flat_contact(pad, face_points)
@@ -290,10 +289,9 @@ def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: P
 
 
 def with_quadric(surface: Surface, segment: Segment, posture: Posture,
-                 contact: ContactResult, gripper: Gripper, resolution: int,
-                 contact_model: str = "mesh") -> ContactResult:
-    """``contact`` with the fitted quadric's patch beside it (:func:`quadric_contact`);
-    ``contact_model = "quadric"`` judges the closed form at the quadric's tip.
+                 contact: ContactResult, gripper: Gripper, resolution: int) -> ContactResult:
+    """``contact`` with the fitted quadric's patch beside it (:func:`quadric_contact`,
+    its closed form judged about the quadric's tip).
 
     Computed only for grasps that reach the quality stage: a third of a pad's cost on a
     low-poly mesh, and nothing reads it on a grasp that collides."""
@@ -303,5 +301,5 @@ def with_quadric(surface: Surface, segment: Segment, posture: Posture,
     face_points = (surface.element_points(segment.elements) if posture.surface == PLANE_PAIR
                    else None)
     quadric = quadric_contact(segment, posture, pad, gripper, resolution, face_points,
-                              at_tip=contact_model == "quadric")
+                              at_tip=True)
     return dataclasses.replace(contact, quadric=quadric)

@@ -199,7 +199,7 @@ def add_quadric(ev: Evaluation, segment: Segment, first: Posture,
     """The placement with each contact's quadric patch (for the grasps that are scored)."""
     t0 = time.perf_counter()
     contacts = tuple(with_quadric(ev.surface, own, first, contact, ev.gripper,
-                                  ev.settings.resolution, ev.settings.contact_model)
+                                  ev.settings.resolution)
                      for own, contact in zip(_pad_segments(ev, segment, first),
                                              placement.contacts, strict=True))
     ev.timings["patches"] += time.perf_counter() - t0
