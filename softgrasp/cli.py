@@ -239,8 +239,11 @@ def _print_plan(data: dict, top: int) -> None:
         force = "-" if q["min_grip_force"] is None else f"{q['min_grip_force']:.3g}"
         direction = " ".join(f"{v:+.2f}" for v in c["approach"]) + " / " + " ".join(
             f"{v:+.2f}" for v in c["closing"])
+        # A quality is null in the JSON when unknown (solver error, polyhedral hull failed).
+        eps, cio, fc = ("-" if q[key] is None else f"{q[key]:.4f}"
+                        for key in ("epsilon", "epsilon_ciocarlie", "epsilon_fc"))
         print(f"{c['rank']:>4} {c['index']:>4} {c['segment_id']:>6} {c['surface']:<17} "
-              f"{q['epsilon']:>8.4f} {q['epsilon_ciocarlie']:>9.4f} {q['epsilon_fc']:>7.4f} "
+              f"{eps:>8} {cio:>9} {fc:>7} "
               f"{force:>7} {c['opening'] * to_shown:>#8.4g}  {direction}")
 
 

@@ -181,7 +181,10 @@ def test_random_soft_pairs_certificate(seed):
     reference = wrench_ball(contacts, center, SCALE, tol=1e-2, method="qhull")
     assert reference.method == "qhull" and reference.status == "optimal"
     assert fast.lower <= reference.upper and reference.lower <= fast.upper
-    assert fast.value == pytest.approx(reference.value, rel=1e-6)
+    # Each value is a local minimum within tol of epsilon, so they agree to tol (on these
+    # draws to 1e-6, but elsewhere they end in different minima: test_quality_claims.py).
+    assert fast.value <= reference.lower * (1 + 1e-2)
+    assert reference.value <= fast.lower * (1 + 1e-2)
 
 
 def test_raw_lower_bound_stays_below_an_independent_minimum():

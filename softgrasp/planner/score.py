@@ -27,6 +27,7 @@ pad normal in both.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -102,12 +103,17 @@ object) are ties, ordered by generation, and not by rounding noise."""
 
 
 def _compared(value: float) -> float:
+    # NaN (a solver error, a polyhedral hull qhull could not build) would make the order
+    # depend on the input order; an unknown value ranks below every known one instead.
+    if math.isnan(value):
+        return -math.inf
     return float(f"{value:.{TIE_DIGITS}g}")
 
 
 def ranking_key(candidate: Any) -> tuple:
     """Sort key of ``ok`` candidates: largest epsilon first, then largest polyhedral
-    epsilon (each to :data:`TIE_DIGITS` significant digits), then generation order."""
+    epsilon (each to :data:`TIE_DIGITS` significant digits; NaN last), then generation
+    order."""
     q = candidate.quality
     return (-_compared(float(q.epsilon.value)), -_compared(float(q.epsilon_fc.value)),
             candidate.index)

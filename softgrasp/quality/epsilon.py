@@ -87,18 +87,25 @@ class EpsilonResult:
     Attributes
     ----------
     value : float
-        The epsilon quality (N, torques divided by ``torque_scale``); equals ``upper``, the
-        value of an actual direction, and 0 when the grasp is not force closure.
+        The epsilon quality (N, torques divided by ``torque_scale``): ``upper``, the support
+        value of an actual direction, descended to a local minimum of ``h`` (not always the
+        global one), so ``eps <= value <= (1 + tol) eps`` when ``status == "optimal"`` and
+        no closer than that is promised; 0 when the grasp is not force closure.
     lower, upper : float
         Certified bounds, ``lower <= eps <= upper`` and ``upper / lower - 1 <= tol`` when
-        ``status == "optimal"``.
+        ``status == "optimal"``. Not force closure: ``lower = 0`` and ``upper`` is the
+        support value of ``direction``, zero up to the closure test's tolerance.
     status : str
         ``"optimal"``, ``"not_force_closure"``, ``"max_iterations"`` (the refinement
         budget ran out; the bounds are still valid but wider than asked) or
         ``"solver_error: ..."`` (the force-closure SOCP failed; ``value`` is NaN).
     direction : ndarray, shape (6,)
         A unit wrench direction ``u`` with ``h(u) = upper`` (the weakest direction), in the
-        requested frame (torques about ``center`` divided by ``torque_scale``).
+        requested frame (torques about ``center`` divided by ``torque_scale``). Not force
+        closure: a wrench no contact can push along (``h_i(u) <= 0`` for every contact),
+        from the closure program's multipliers or, when the contacts' wrenches span fewer
+        than six dimensions, orthogonal to all of them. ``"solver_error: ..."``: the best
+        sampled direction, ``upper`` its (valid but loose) support value.
     hull_vertices : int
         Vertices of the final inner polytope whose inradius is ``lower`` (for
         ``"facet_pairs"``: of its two 3-D hulls, one per contact).
@@ -143,25 +150,33 @@ def _closure_program(k: int):
     return ReusableSolver(q, SparsePattern(mask), cones)
 
 
-def _closure_margin(space: WrenchSpace, backend: str) -> float:
-    """Largest ``s`` with an equilibrium whose every force is ``s`` inside its cone."""
+def _closure_margin(space: WrenchSpace, backend: str) -> tuple[float, np.ndarray | None]:
+    """Largest ``s`` with an equilibrium whose every force is ``s`` inside its cone, and the
+    multiplier ``u`` (6,) of the equilibrium rows (None where the solver gives none).
+
+    The dual program is ``min t s.t. h_i(u) <= t, k t - Σ c_i·u = 1``, so at ``s* = t* <= 0``
+    the multiplier is a wrench direction along which no contact can push, ``h_i(u) <= 0``
+    (for an infeasible program, Clarabel's certificate in its place does the same).
+    """
     k = space.k
     if backend == "cvxpy":
         import cvxpy as cp
 
         z = cp.Variable((k, 4))
         s = cp.Variable()
-        constraints = [sum(space.M[i] @ z[i] for i in range(k)) == 0, cp.sum(z[:, 0]) == 1]
+        balance = sum(space.M[i] @ z[i] for i in range(k)) == 0
+        constraints = [balance, cp.sum(z[:, 0]) == 1]
         constraints += [cp.SOC(z[i, 0] - s, z[i, 1:]) for i in range(k)]
         problem = cp.Problem(cp.Maximize(s), constraints)
         try:
             problem.solve(solver=cp.CLARABEL)
         except cp.error.SolverError:
-            return np.nan
+            return np.nan, None
         status = cvxpy_status_name(problem.status)
+        dual = None if balance.dual_value is None else np.asarray(balance.dual_value, float)
         if status == "optimal":
-            return float(s.value)  # type: ignore[arg-type]  # cvxpy: set when optimal
-        return 0.0 if status == "infeasible" else np.nan
+            return float(s.value), dual  # type: ignore[arg-type]  # cvxpy: set when optimal
+        return (0.0 if status == "infeasible" else np.nan), dual
     solver = _closure_program(k)
     A = np.zeros((7 + 4 * k, 4 * k + 1))
     b = np.zeros(7 + 4 * k)
@@ -171,10 +186,11 @@ def _closure_margin(space: WrenchSpace, backend: str) -> float:
     for i in range(k):
         A[7 + 4 * i : 11 + 4 * i, 4 * i : 4 * i + 4] = -np.eye(4)
         A[7 + 4 * i, -1] = 1.0
-    status, x, _ = solver.solve(A, b)
+    status, x, z = solver.solve(A, b)
+    dual = None if z is None else z[:6].copy()
     if status == "optimal":
-        return float(x[-1])
-    return 0.0 if status == "infeasible" else np.nan
+        return float(x[-1]), dual
+    return (0.0 if status == "infeasible" else np.nan), dual
 
 
 # ---------------------------------------------------------------------------------------------
@@ -304,8 +320,9 @@ def _solve(space: WrenchSpace, tol, backend, max_iterations, method) -> EpsilonR
     if pairs:
         bounds = two_finger_bounds(TwoContactGeometry(c, B, space.frame), space.value, upper,
                                    u_best, tol, max_iterations, norm)
-        # The polytope's weakest normal is within tol of the global minimum; the descent
-        # only polishes it into a local minimum (value accurate far below tol).
+        # The best candidate is certified within tol of eps; the descent can only lower it,
+        # into a local minimum of h that need not be the global one: value is as close to
+        # eps as tol certifies, no closer (docs/quality.md, "What value guarantees").
         u_best, upper, used = descend(space, bounds.direction, bounds.upper, backend)
         solves += used
         if bounds.reliable:
@@ -414,20 +431,36 @@ def _checked_arguments(contacts, center, torque_scale, norm, tol, backend, max_i
 
 def _unless_force_closure(space, backend, u_best, upper, chosen) -> EpsilonResult | None:
     """The result of a grasp that is not force closure (or whose closure test failed),
-    or None when it is."""
+    or None when it is.
+
+    Not force closure means ``eps = 0``: some unit ``u`` has ``h_i(u) <= 0`` for every
+    contact, a wrench that no contact force can push along. That ``u`` is reported as
+    ``direction`` and its support value (zero up to the closure test's tolerance) as
+    ``upper``; the smallest sampled value, which used to stand there, bounded nothing
+    useful (0.26 on a random pair whose epsilon is 0).
+    """
     generators = space.M.transpose(1, 0, 2).reshape(6, -1)
     singular = np.linalg.svd(generators, compute_uv=False)
-    margin = _closure_margin(space, backend)
+    margin, dual = _closure_margin(space, backend)
     if not np.isfinite(margin):
         return EpsilonResult(np.nan, 0.0, upper, "solver_error: closure test", u_best, 0,
                              1, chosen)
-    if singular[-1] > _RANK_TOLERANCE * singular[0] and margin > _CLOSURE_TOLERANCE:
+    full_rank = singular[-1] > _RANK_TOLERANCE * singular[0]
+    if full_rank and margin > _CLOSURE_TOLERANCE:
         return None
-    if singular[-1] <= _RANK_TOLERANCE * singular[0]:
-        null = np.linalg.svd(generators)[0][:, -1]
-        null_value = float(space.value(null[None])[0])
-        if null_value < upper:
-            u_best, upper = null, null_value
+    if not full_rank:  # orthogonal to every generator: h_i = 0 for all contacts
+        candidates = [np.linalg.svd(generators)[0][:, -1]]
+    elif dual is not None and np.linalg.norm(dual) > 0:
+        unit = dual / np.linalg.norm(dual)
+        candidates = [unit, -unit]  # the sign convention does not matter
+    else:
+        candidates = []
+    # One direction at a time, as before: a batched evaluation rounds the ~1e-16 support
+    # values of the rank-deficient case differently, and the golden plans pin them.
+    for candidate in candidates:
+        value = float(space.value(candidate[None])[0])
+        if value < upper:
+            u_best, upper = candidate, value
     return EpsilonResult(0.0, 0.0, upper, "not_force_closure", u_best, 0, 1, chosen)
 
 
