@@ -26,6 +26,7 @@ from .cli_options import (
     parse_support,
 )
 from .cli_show import add_show, run_show
+from .cli_simulate import add_simulate, run_simulate
 from .units import readable_units
 
 
@@ -430,71 +431,6 @@ def _print_parameters(parameters) -> None:
     for name, p in parameters.items():
         unit = {"length": "units", "area": "units^2"}.get(p.unit, p.unit)
         print(f"{name:<30} {unit:<8} {p.description}")
-
-
-def add_simulate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser(
-        "simulate",
-        help="check a planned grasp's predicted resistance in MuJoCo (slip tests)",
-        description="Rebuild one candidate of a plan JSON in MuJoCo (object, two force-driven "
-        "pads, each pad's soft contact with mu and mu*e_n from the plan) and run slip tests: "
-        "grip (hold the weight at 0.9x and 1.1x the predicted min_grip_force, and the force "
-        "at which it slips), torsion (torque about the closing axis against F mu (e_n1 + "
-        "e_n2)), worst (a wrench along the wrench ball's weakest direction against "
-        "2 F epsilon). Needs the optional extra: pip install 'softgrasp[sim]'.",
-    )
-    p.add_argument("plan", help="plan JSON written by 'softgrasp plan --json'")
-    p.add_argument("--candidate", type=count(1), required=True, metavar="RANK",
-                   help="rank of the candidate to simulate (1 = best)")
-    p.add_argument("--test", choices=("grip", "torsion", "worst", "all"), default="all",
-                   help="which slip test to run (default all)")
-    p.add_argument("--pieces", choices=("mesh", "probe"), default="mesh",
-                   help="what the pads touch: the convex hull of the mesh under each pad "
-                   "(default) or a sphere tangent at the planned contact point")
-    p.add_argument("--grip-force", type=number("positive"), default=None, metavar="N",
-                   help="motor force per pad for torsion and worst, N (default: twice the "
-                   "plan's min_grip_force)")
-    p.add_argument("--json", metavar="OUT", help="write the results as JSON")
-    p.add_argument("--force", action="store_true", help="overwrite an existing --json file")
-    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
-
-
-def run_simulate(args: argparse.Namespace) -> int:
-    from .outputs import check_outputs, write_json
-
-    check_outputs([(args.json, ())], args.force, inputs=[args.plan])
-    try:
-        from .simulate import simulate_plan
-
-        report = simulate_plan(args.plan, args.candidate, test=args.test, pieces=args.pieces,
-                               grip_force=args.grip_force)
-    except ImportError as exc:
-        raise ValueError(str(exc)) from None
-    data = report.to_dict()
-    if args.json:
-        write_json(data, args.json, overwrite=args.force)
-    if not args.quiet:
-        print(f"{data['source']}: candidate rank {data['candidate_rank']} (index "
-              f"{data['candidate_index']}), pieces {data['pieces']}, MuJoCo "
-              f"{data['mujoco_version']}, {data['seconds']:.2f} s")
-        print(f"{'test':<8} {'predicted':>11} {'simulated':>11} {'ratio':>7}  unit")
-        for t in data["tests"]:
-            simulated = t["outcome"] if t["simulated"] is None else f"{t['simulated']:.5g}"
-            ratio = "-" if t["ratio"] is None else f"{t['ratio']:.4f}"
-            extra = ""
-            if t["test"] == "grip":  # None: that hold was unstable
-                held, slipped = ("-" if t[k] is None else t[k] for k in ("held_at_1.1",
-                                                                         "slipped_at_0.9"))
-                extra = f"  held at 1.1x: {held}, slipped at 0.9x: {slipped}"
-            print(f"{t['test']:<8} {t['predicted']:>11.5g} {simulated:>11} {ratio:>7}  "
-                  f"{t['unit']}{extra}")
-        if args.json:
-            print(f"wrote {args.json}")
-    unstable = report.instability_message("--grip-force")
-    if unstable:  # a failed run: said even with --quiet
-        print(f"softgrasp simulate: error: {unstable}", file=sys.stderr)
-        return 1
-    return 0
 
 
 COMMANDS = {

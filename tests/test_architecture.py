@@ -35,7 +35,8 @@ STAGES = [
                  "softgrasp.compare", "softgrasp.viz", "softgrasp.plan_figures"]),
     ("applications", ["softgrasp.simulate", "softgrasp.sweep", "softgrasp.cli",
                       "softgrasp.cli_options", "softgrasp.cli_grippers",
-                      "softgrasp.show", "softgrasp.cli_show", "softgrasp.__main__"]),
+                      "softgrasp.show", "softgrasp.cli_show", "softgrasp.cli_simulate",
+                      "softgrasp.__main__"]),
 ]
 
 

@@ -9,21 +9,27 @@ planned soft contacts (``mu``, ``en``) and measures the load at which the object
   from relative velocities at the pads;
 - :mod:`softgrasp.simulate.rebuild`: :func:`grasp_from_candidate` (a candidate and its
   surface -> the scene), :func:`grasp_from_plan` (the same from a plan JSON);
-- :mod:`softgrasp.simulate.plan_check`: :func:`simulate_plan` (plan + candidate rank ->
-  ``grip``, ``torsion`` and ``worst`` tests, each predicted / simulated / ratio).
+- :mod:`softgrasp.simulate.plan_check`: :func:`run_tests` (a rebuilt grasp -> ``grip``,
+  ``torsion`` and ``worst`` tests, each predicted / simulated / ratio) and the predictions;
+- :mod:`softgrasp.simulate.bed` and :mod:`softgrasp.simulate.bed_check`: the ``mujoco-bed``
+  engine, each pad a Winkler bed of compliant point contacts whose ``e_n`` emerges;
+- :mod:`softgrasp.simulate.engines`: the engines (``mujoco``, ``mujoco-bed``, ``drake``)
+  and :func:`simulate_plan` (plan + candidate rank + engine -> report).
 
 SI units throughout (m, N, N·m). ``mujoco`` is imported only when a model is built, so
 this package imports without it.
 """
 
-from softgrasp.simulate.plan_check import (
-    TESTS,
+from softgrasp.simulate.bed import BedSettings
+from softgrasp.simulate.engines import (
+    ENGINES,
+    Engine,
     SimulationReport,
-    SlipTest,
-    predictions,
-    run_tests,
+    get_engine,
+    register_engine,
     simulate_plan,
 )
+from softgrasp.simulate.plan_check import TESTS, SlipTest, predictions, run_tests
 from softgrasp.simulate.rebuild import (
     PlanFieldError,
     PlannedGrasp,
@@ -41,7 +47,10 @@ from softgrasp.simulate.slip import HoldResult, RampResult, SlipRig, hold_test, 
 
 __all__ = [
     "CONTACT_PIECES",
+    "ENGINES",
     "TESTS",
+    "BedSettings",
+    "Engine",
     "GraspScene",
     "HoldResult",
     "PadSpec",
@@ -53,11 +62,13 @@ __all__ = [
     "SlipRig",
     "SlipTest",
     "build_model",
+    "get_engine",
     "grasp_from_candidate",
     "grasp_from_plan",
     "hold_test",
     "predictions",
     "ramp_test",
+    "register_engine",
     "run_tests",
     "simulate_plan",
 ]

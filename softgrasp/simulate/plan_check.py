@@ -1,10 +1,6 @@
-"""Check one planned grasp in MuJoCo: rebuild it from the plan JSON and run the slip tests.
+"""The slip tests of one planned grasp and their predictions (the ``mujoco`` engine's tests).
 
-From a plan (the JSON of ``softgrasp plan``, its dict, or a :class:`PlanResult`) and a
-candidate rank, :func:`simulate_plan` rebuilds the object (its mesh reloaded from the
-plan's ``source`` and ``units``; mass, centre of mass and gravity from the plan), the two
-pads of the candidate (touching the object, centred on the candidate's ``position``) and
-each pad's soft contact (``mu`` and ``en`` from the plan), and runs
+:func:`run_tests` takes a rebuilt grasp (:mod:`softgrasp.simulate.rebuild`) and runs
 
 ``grip``
     Hold the weight. Predicted: the plan's ``min_grip_force``, the larger pad force
@@ -29,19 +25,18 @@ and an ``outcome``: ``"slipped"``, ``"no slip"`` (held to the end of the ramp) o
 ``"unstable"`` (the simulation blew up, :mod:`softgrasp.simulate.slip` says how; then
 nothing is simulated, and nothing held).
 
-The grasp is rebuilt by :mod:`softgrasp.simulate.rebuild` (collision pieces ``"mesh"`` or
-``"probe"`` are described there). MuJoCo takes ``en`` as an input: nothing here checks the
-eccentricity itself.
+The tests run on whatever scene the grasp carries: the one-contact scene of
+:mod:`softgrasp.simulate.scene` (each pad's soft contact with ``mu`` and ``en`` from the
+plan: MuJoCo takes ``en`` as an input and nothing here checks it), or a bed of contacts
+(:mod:`softgrasp.simulate.bed_check`, where ``e_n`` emerges). A plan and an engine are
+put together by :func:`softgrasp.simulate.engines.simulate_plan`.
 """
 
 from __future__ import annotations
 
 import math
-import os
-import time
 from collections.abc import Iterable
-from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -50,17 +45,13 @@ from .rebuild import PlanFieldError, PlannedGrasp, grasp_from_plan
 from .scene import STANDARD_GRAVITY, SimSettings
 from .slip import hold_test, ramp_test
 
-if TYPE_CHECKING:
-    import trimesh
-
-    from ..planner import PlanResult
-    from ..surface import Surface
-
-__all__ = ["TESTS", "PlanFieldError", "SimulationReport", "SlipTest", "grasp_from_plan",
-           "predictions", "run_tests", "simulate_plan"]
+__all__ = ["TESTS", "PlanFieldError", "SlipTest", "grasp_from_plan", "predictions",
+           "run_tests"]
 
 TESTS = ("grip", "torsion", "worst")
 GRIP_FACTORS = (0.9, 1.1)
+
+
 @dataclass(frozen=True)
 class SlipTest:
     """One slip test: the prediction, MuJoCo's value and their ratio.
@@ -118,82 +109,6 @@ class SlipTest:
             out["slipped_at_0.9"] = self.slipped_at_0_9
         out["details"] = _plain(self.details)
         return out
-
-
-@dataclass(frozen=True)
-class SimulationReport:
-    """All slip tests of one candidate.
-
-    Attributes
-    ----------
-    source, units : str
-        The plan's object and units.
-    rank, index : int
-        The candidate's rank and its index in the plan.
-    pieces : str
-        ``"mesh"`` or ``"probe"``.
-    tests : list of SlipTest
-    settings : SimSettings
-    mujoco_version : str
-    seconds : float
-        Wall time of the tests.
-    """
-
-    source: str
-    units: str
-    rank: int
-    index: int
-    pieces: str
-    tests: list
-    settings: SimSettings
-    mujoco_version: str
-    seconds: float
-
-    @property
-    def unstable(self) -> tuple:
-        """The tests whose simulation was unstable."""
-        return tuple(t for t in self.tests if t.instability)
-
-    def instability_message(self, grip_option: str = "grip_force") -> str:
-        """One line on the unstable tests ("" when none was), with what to change.
-
-        ``grip_option`` names the setting of the torsion and worst tests' grip force
-        (``--grip-force`` on the command line).
-        """
-        bad = self.unstable
-        if not bad:
-            return ""
-        user = [t for t in bad if t.test != "grip"]
-        force = user[0].grip_force if user else bad[0].predicted
-        which = (f"{grip_option} {force:g} N" if user
-                 else f"the plan's min_grip_force ({force:g} N)")
-        # MuJoCo zeroes a larger control outright; below it, stiff pads tunnel or diverge.
-        why = ("is above MuJoCo's limit of 1e10 N" if force > 1e10 else
-               f"is too large for the time step {self.settings.timestep:g} s")
-        return (f"simulation unstable in {', '.join(t.test for t in bad)} (no result, not "
-                f"a hold): {bad[0].instability}; {which} {why}")
-
-    def to_dict(self) -> dict:
-        """The JSON of ``softgrasp simulate`` (a contract: ``tests`` is a list of objects
-        with ``test``, ``predicted``, ``simulated``, ``ratio`` and, for ``grip``,
-        ``held_at_1.1`` and ``slipped_at_0.9``; ``outcome`` is ``"unstable"`` when any
-        test's is, else ``"ok"``)."""
-        return {
-            "outcome": "unstable" if self.unstable else "ok",
-            "source": self.source, "units": self.units, "candidate_rank": self.rank,
-            "candidate_index": self.index, "pieces": self.pieces,
-            "quantities": {"grip": "N (pad normal force: the larger of the two, or their "
-                                   "mean, as the plan's min_grip_force is defined; see "
-                                   "details.min_grip_force_is)",
-                           "torsion": "N*m (torque about the closing axis)",
-                           "worst": "N (wrench magnitude along the wrench ball's weakest "
-                                    "direction, torques divided by torque_scale)",
-                           "ratio": "simulated / predicted"},
-            "tests": [t.to_dict() for t in self.tests],
-            "settings": _plain(asdict(self.settings)),
-            "mujoco_version": self.mujoco_version,
-            "seconds": round(self.seconds, 4),
-        }
 
 
 def _num(value):
@@ -401,46 +316,3 @@ def run_tests(grasp: PlannedGrasp, test: str | Iterable[str] = "all",
         else:
             out.append(worst_test(grasp, predicted, float(grip_force), settings))
     return out
-
-
-def simulate_plan(
-    plan: str | os.PathLike | dict | PlanResult, candidate: int,
-    test: str | Iterable[str] = "all", pieces: str = "mesh",
-    grip_force: float | None = None, settings: SimSettings | None = None,
-    mesh: Surface | trimesh.Trimesh | str | os.PathLike | None = None,
-) -> SimulationReport:
-    """Rebuild a planned grasp in MuJoCo and run its slip tests.
-
-    Parameters
-    ----------
-    plan : path, dict or PlanResult
-        The JSON of ``softgrasp plan`` (or its dict / the result it came from).
-    candidate : int
-        Rank of the candidate (1 = best).
-    test : {"grip", "torsion", "worst", "all"} or sequence of them
-    pieces : {"mesh", "probe"}
-        Collision pieces (see the module docstring).
-    grip_force : float, optional
-        Motor force per pad for ``torsion`` and ``worst``, N (default: twice the plan's
-        ``min_grip_force``).
-    settings : SimSettings, optional
-    mesh : optional
-        The object, instead of reloading the plan's ``source``.
-
-    Returns
-    -------
-    SimulationReport
-    """
-    from .scene import import_mujoco
-
-    mujoco = import_mujoco()
-    names = _tests(test)
-    start = time.perf_counter()
-    grasp = grasp_from_plan(plan, candidate, pieces, mesh)
-    tests = run_tests(grasp, names, grip_force, settings)
-    for t in tests:
-        if grasp.notes:
-            t.details["notes"] = list(grasp.notes)
-    return SimulationReport(grasp.source, grasp.units, grasp.rank, grasp.index, pieces,
-                            tests, settings or SimSettings(), mujoco.__version__,
-                            time.perf_counter() - start)

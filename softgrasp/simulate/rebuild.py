@@ -145,7 +145,24 @@ def _mesh_piece(vertices: np.ndarray, position, closing, across, approach, width
 
 @dataclass(frozen=True)
 class PlannedGrasp:
-    """What the plan says about one candidate, in SI units (see :func:`grasp_from_candidate`)."""
+    """What the plan says about one candidate, in SI units (see :func:`grasp_from_candidate`).
+
+    Attributes
+    ----------
+    scene : GraspScene
+        The one-contact scene (pads, object, collision pieces).
+    contacts : tuple of Contact
+        The plan's soft contacts (point, normal, ``mu``, ``en``): the predictions' input.
+    pieces_used : tuple of str
+        Per pad, what its one-contact scene touches: ``"mesh"`` or ``"probe"``.
+    fallbacks : tuple of str
+        One line per pad whose requested pieces could not be used, saying why.
+    surface : Surface or None
+        The object the candidate was planned on (engines that press the mesh itself
+        read its ``contact_mesh``).
+    press_depth : float
+        The gripper's planned press past touching, m.
+    """
 
     scene: GraspScene
     contacts: tuple
@@ -159,8 +176,9 @@ class PlannedGrasp:
     units: str
     notes: tuple
     pieces_used: tuple = ("probe", "probe")
-
-
+    fallbacks: tuple = ()
+    surface: Surface | None = None
+    press_depth: float = 0.002
 
 
 def grasp_from_candidate(candidate: Candidate, surface: Surface, gripper: Gripper,
@@ -196,7 +214,7 @@ def grasp_from_candidate(candidate: Candidate, surface: Surface, gripper: Grippe
     vertices = np.asarray(surface.points, dtype=float)
     curvatures = np.asarray(candidate.curvatures, dtype=float)
     probe_radius = float(np.clip(1.0 / max(float(np.max(curvatures)), 1e-9), 1e-3, 0.1))
-    pads, contacts, notes, pieces_used = [], [], [], []
+    pads, contacts, notes, pieces_used, fallbacks = [], [], [], [], []
     for i, contact in enumerate(candidate.contacts, start=1):
         if contact.en is None:
             raise PlanFieldError(f"candidate {candidate.index}, contact {i}: no measured e_n")
@@ -212,6 +230,7 @@ def grasp_from_candidate(candidate: Candidate, surface: Surface, gripper: Grippe
             if piece is None:
                 notes.append(f"pad {i}: {reason}; a probe sphere at the planned contact "
                              f"point is used instead")
+                fallbacks.append(f"pad {i}: mesh pieces fell back to a probe sphere: {reason}")
             else:
                 touch, used = mesh_touch, "mesh"
         pieces_used.append(used)
@@ -230,7 +249,7 @@ def grasp_from_candidate(candidate: Candidate, surface: Surface, gripper: Grippe
                         float(q.epsilon.value), settings.epsilon_tol,
                         settings.epsilon_iterations, int(candidate.rank or 0),
                         int(candidate.index), str(name), surface.units, tuple(notes),
-                        tuple(pieces_used))
+                        tuple(pieces_used), tuple(fallbacks), surface, float(g.press_depth))
 
 
 _REQUIRED_PLAN_NUMBERS = ("gripper.pad_width", "gripper.pad_height", "gripper.pad_thickness",

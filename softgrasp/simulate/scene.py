@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import types
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -92,6 +92,10 @@ class SimSettings:
         m/s: an object moving faster (its centre's speed plus its angular speed times
         ``torque_scale``) has been flung by a blown-up simulation; a slipping object in
         these tests moves at a few m/s at most.
+    onset_monotone : bool
+        The slip's onset is sought only along the speeds' last rise: a bed of contacts
+        chatters at up to ~1e-4 m/s while its outer nodes slip one by one before the
+        whole pad does (partial slip), and that chatter is no onset.
     """
 
     timestep: float = 0.001
@@ -112,6 +116,7 @@ class SimSettings:
     slip_speed: float = 1e-3
     onset_speed: float = 1e-5
     runaway_speed: float = 100.0
+    onset_monotone: bool = False
 
     def __post_init__(self):
         if self.cone not in ("elliptic", "pyramidal"):
@@ -198,6 +203,19 @@ class GraspScene:
     pads: tuple
     torque_scale: float
     label: str = field(default="grasp")
+
+    # Pad forces are the contacts' normal forces (one contact per pad, along the pad
+    # normal); a bed of contacts on a curved surface resolves them along the pad normal.
+    PAD_NORMAL_FORCES: ClassVar[bool] = False
+
+    def compile(self, settings: SimSettings | None = None) -> mujoco.MjModel:
+        """The scene as a ``mujoco.MjModel`` (:func:`build_model`)."""
+        return build_model(self, settings)
+
+    def initial_press(self, grip: float) -> float:
+        """How far the pads start pressed past touching for a squeeze of ``grip`` N, m
+        (0: the stiff one-contact pads start touching and settle in a few steps)."""
+        return 0.0
 
     @property
     def closing(self) -> np.ndarray:

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .scene import STANDARD_GRAVITY, GraspScene, SimSettings, build_model, import_mujoco
+from .scene import STANDARD_GRAVITY, GraspScene, SimSettings, import_mujoco
 
 __all__ = ["HoldResult", "RampResult", "SlipRig", "hold_test", "ramp_test"]
 
@@ -135,11 +135,13 @@ class SlipRig:
         self.mujoco = import_mujoco()
         self.scene = scene
         self.settings = settings or SimSettings()
-        self.model = build_model(scene, self.settings)
+        self.model = scene.compile(self.settings)
         mj = self.mujoco
         self.object_id = mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_BODY, "object")
-        self.pad_ids = [mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_GEOM, f"pad{i}")
-                        for i in (1, 2)]
+        # A contact belongs to a pad when one of its geoms is on the pad's body: one box
+        # per pad in the one-contact model, a bed of spheres in the distributed one.
+        self.pad_bodies = [mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_BODY, f"pad{i}")
+                           for i in (1, 2)]
         self.pad_dofs = [self.model.jnt_dofadr[mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_JOINT,
                                                              f"slide{i}")] for i in (1, 2)]
         self.points = np.array([p.contact_point for p in scene.pads], dtype=float)
@@ -154,11 +156,19 @@ class SlipRig:
 
     # --- state ------------------------------------------------------------------------
     def reset(self, grip: float) -> None:
-        """Fresh state, gravity off, both motors at ``grip`` N; squeeze for settle_time."""
+        """Fresh state, gravity off, both motors at ``grip`` N; squeeze for settle_time.
+
+        The pads start touching, or pressed ``scene.initial_press(grip)`` into the object
+        (a bed of contacts: its rigid nodes would slide along a curved surface while
+        pressing in, and friction would lock that in as shear)."""
         mj = self.mujoco
         self.data = mj.MjData(self.model)
         self.instability = ""
         self.model.opt.gravity[:] = 0.0
+        press = self.scene.initial_press(grip)
+        if press:
+            self.data.qpos[self.pad_qpos] = press
+            mj.mj_forward(self.model, self.data)
         self.set_grip(grip)
         self.run(self.settings.settle_time)
         if not self.instability:
@@ -247,32 +257,78 @@ class SlipRig:
         spin = np.abs(self.normals @ angular) * self.edge
         return float(np.max(tangential + spin))
 
+    def pad_contacts(self) -> list[tuple[int, int, np.ndarray, np.ndarray, float]]:
+        """Every contact on a pad: ``(pad index, contact index, point (m), normal into the
+        object, normal force (N))`` (the force as in :meth:`normal_forces`)."""
+        c = self.contact_arrays()
+        forces = c["pad_force"] if self.scene.PAD_NORMAL_FORCES else c["normal_force"]
+        return [(int(k), int(i), p, n, float(f)) for k, i, p, n, f in zip(
+            c["pad"], c["index"], c["point"], c["normal"], forces, strict=True)]
+
+    def contact_arrays(self) -> dict:
+        """The pads' contacts as arrays (a bed has hundreds, read every step).
+
+        Keys: ``pad`` (0 or 1), ``index`` (in ``data.contact``), ``point`` (m), ``normal``
+        (unit, into the object), ``normal_force`` (N, along the contact's normal: what
+        its friction cone scales with), ``pad_force`` (N, the whole contact force's
+        component along the pad normal: what the pad pushes with), ``penetration`` (m).
+        """
+        mj, m, d = self.mujoco, self.model, self.data
+        contacts = d.contact
+        ncon = d.ncon
+        pads = np.full(ncon, -1)
+        if ncon:
+            bodies = np.stack([m.geom_bodyid[contacts.geom1], m.geom_bodyid[contacts.geom2]], 1)
+            for k, pad in enumerate(self.pad_bodies):
+                pads[np.any(bodies == pad, axis=1)] = k
+        index = np.flatnonzero(pads >= 0)
+        pads = pads[index]
+        frames = np.asarray(contacts.frame).reshape(ncon, 3, 3)[index]
+        local = np.zeros((len(index), 3))
+        if m.opt.cone == mj.mjtCone.mjCONE_ELLIPTIC:
+            # Elliptic cones keep the contact-frame force in the rows themselves.
+            address = np.asarray(contacts.efc_address)[index]
+            dims = np.asarray(contacts.dim)[index]
+            for j in range(3):
+                rows = np.where((dims > j) & (address >= 0), address + j, -1)
+                local[:, j] = np.where(rows >= 0, d.efc_force[np.maximum(rows, 0)], 0.0)
+        else:
+            buffer = np.zeros(6)
+            for row, i in enumerate(index):
+                mj.mj_contactForce(m, d, int(i), buffer)
+                local[row] = buffer[:3]
+        pad_normals = self.normals[pads]
+        sign = np.where(np.sum(frames[:, 0] * pad_normals, axis=1) >= 0, 1.0, -1.0)
+        world = np.einsum("cji,cj->ci", frames, local)  # the frame's rows are its axes
+        return {"pad": pads, "index": index, "point": np.asarray(contacts.pos)[index],
+                "normal": sign[:, None] * frames[:, 0], "normal_force": local[:, 0],
+                "pad_force": sign * np.sum(world * pad_normals, axis=1),
+                "penetration": -np.asarray(contacts.dist)[index]}
+
     def contact_geometry(self) -> tuple[np.ndarray, np.ndarray]:
-        """MuJoCo's first contact point (m) and normal (into the object) on each pad."""
-        d = self.data
+        """Where each pad's contact is (m) and its normal (into the object): the one
+        contact's, or the force-weighted mean over a pad's contacts (its centre of
+        pressure); NaN without contact."""
         points, normals = np.full((2, 3), np.nan), np.full((2, 3), np.nan)
-        for i in range(d.ncon):
-            contact = d.contact[i]
-            for k, pad in enumerate(self.pad_ids):
-                if pad in (contact.geom1, contact.geom2) and np.isnan(points[k, 0]):
-                    normal = np.array(contact.frame[:3])
-                    points[k] = contact.pos
-                    normals[k] = normal if normal @ self.normals[k] >= 0 else -normal
+        contacts = self.pad_contacts()
+        for k in range(2):
+            mine = [(p, n, f) for pad, _, p, n, f in contacts if pad == k]
+            if not mine:
+                continue
+            weights = np.array([max(f, 0.0) for _, _, f in mine])
+            weights = weights / weights.sum() if weights.sum() > 0 else np.full(
+                len(mine), 1.0 / len(mine))
+            points[k] = weights @ np.array([p for p, _, _ in mine])
+            normal = weights @ np.array([n for _, n, _ in mine])
+            normals[k] = normal / np.linalg.norm(normal)
         return points, normals
 
     def normal_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Total normal force (N) and number of contacts on each pad."""
-        mj, m, d = self.mujoco, self.model, self.data
-        forces, counts = np.zeros(2), np.zeros(2, dtype=int)
-        buffer = np.zeros(6)
-        for i in range(d.ncon):
-            contact = d.contact[i]
-            for k, pad in enumerate(self.pad_ids):
-                if pad in (contact.geom1, contact.geom2):
-                    mj.mj_contactForce(m, d, i, buffer)
-                    forces[k] += buffer[0]
-                    counts[k] += 1
-        return forces, counts
+        c = self.contact_arrays()
+        forces = c["pad_force"] if self.scene.PAD_NORMAL_FORCES else c["normal_force"]
+        return (np.bincount(c["pad"], weights=forces, minlength=2)[:2],
+                np.bincount(c["pad"], minlength=2)[:2].astype(int))
 
 
 def hold_test(scene: GraspScene, grip: float, wrench: ArrayLike | None = None, gravity: bool = True,
@@ -336,7 +392,8 @@ def ramp_test(scene: GraspScene, grip: float | Callable[[float], float],
         return RampResult(False, float("nan"), forces, counts, len(history), geometry[0],
                           geometry[1], rig.instability)
     onset = slipped_at
-    while onset > 0 and history[onset - 1][3] >= s.onset_speed:
+    while onset > 0 and history[onset - 1][3] >= s.onset_speed and not (
+            s.onset_monotone and history[onset - 1][3] >= history[onset][3]):
         onset -= 1
     step = _onset_step(np.array([h[3] for h in history[onset:slipped_at + 1]])) + onset
     # The load at the onset, and the forces read in the last state held before it.
