@@ -26,6 +26,7 @@ Field metadata read here:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
@@ -94,8 +95,15 @@ def _measure_plain(name: str, result, kind: str, metres_per_unit: float,
     return out
 
 
+@functools.lru_cache(maxsize=256)
+def _type_hints(cls) -> dict:
+    """``typing.get_type_hints(cls)``, resolved once per record class: resolving the
+    string annotations is by far the largest cost of writing a plan's rows."""
+    return typing.get_type_hints(cls)
+
+
 def _field_type(cls, name: str):
-    return typing.get_type_hints(cls)[name]
+    return _type_hints(cls)[name]
 
 
 def _record_type(hint):
@@ -147,7 +155,7 @@ def to_plain(record: Any, metres_per_unit: float = 1.0, expand_none: bool = Fals
 def null_plain(cls: type[DataclassInstance], expand_none: bool = False) -> dict:
     """The plain form of a missing ``cls`` record: every field present, all None."""
     out: dict = {}
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     for f in dataclasses.fields(cls):
         if not f.metadata.get("serialize", True):
             continue
@@ -171,7 +179,7 @@ def from_plain(cls: type[DataclassInstance], data: dict,
     Fields the data lacks take their default, or None; solver results (``measure``
     fields) get their value, bounds and status and None elsewhere.
     """
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     values = {}
     for f in dataclasses.fields(cls):
         hint = hints[f.name]
