@@ -67,7 +67,7 @@ sysdeps:
 $(STAMP): pyproject.toml | sysdeps
 	@test -x $(PY) || $(PYTHON_BOOT) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev,sim,dask,parquet,show,fem]'
+	$(PY) -m pip install -q -e '.[dev,sim,dask,parquet,show,fem,drake]'
 	@touch $(STAMP)
 
 clean-venv:

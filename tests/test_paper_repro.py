@@ -34,6 +34,7 @@ AN_OUTPUT = {
     "scale": "scale_summary.csv",
     "physics_check": "physics_check.md",
     "bed_check": "bed_check.md",
+    "drake_check": "drake_check.md",
     "en_check": "en_check.csv",
     "fem_pad_study": "fem_pad_study.csv",
     "pointcloud_robustness": "pointcloud_robustness.csv",

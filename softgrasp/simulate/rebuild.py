@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import trimesh
@@ -177,8 +177,11 @@ class PlannedGrasp:
     notes: tuple
     pieces_used: tuple = ("probe", "probe")
     fallbacks: tuple = ()
-    surface: Surface | None = None
+    # The object and gripper as planned, for engines that press pads into the mesh
+    # themselves (the bed, Drake); None when the grasp was built by hand.
+    surface: Surface | None = field(default=None, repr=False, compare=False)
     press_depth: float = 0.002
+    gripper: Gripper | None = field(default=None, repr=False, compare=False)
 
 
 def grasp_from_candidate(candidate: Candidate, surface: Surface, gripper: Gripper,
@@ -249,7 +252,8 @@ def grasp_from_candidate(candidate: Candidate, surface: Surface, gripper: Grippe
                         float(q.epsilon.value), settings.epsilon_tol,
                         settings.epsilon_iterations, int(candidate.rank or 0),
                         int(candidate.index), str(name), surface.units, tuple(notes),
-                        tuple(pieces_used), tuple(fallbacks), surface, float(g.press_depth))
+                        tuple(pieces_used), tuple(fallbacks), surface, float(g.press_depth),
+                        gripper)
 
 
 _REQUIRED_PLAN_NUMBERS = ("gripper.pad_width", "gripper.pad_height", "gripper.pad_thickness",
