@@ -28,9 +28,10 @@ that dominates:
 * `dynamics`.
 
 Writes drake_check.csv and .md (one row per candidate and test, a summary per object and
-test) and drake_check.png (ratio against the prediction, and against the prediction on
-Drake's surface) into --out. About 20 s per candidate on one core; the three built-in
-objects (86 candidates) take about half an hour.
+test) and drake_check.png (the ratio and its three factors per object and test) into
+--out. About 30 s per candidate (three tests) on this 2-core
+machine with other jobs running: 47 minutes for the three built-in objects' 86.
+--redraw CSV redraws the tables and figure from an earlier run.
 
 Run from the repository root (needs `pip install 'softgrasp[drake]'`):
   .venv/bin/python experiments/drake_check.py [--objects duck box can] [--limit N]
@@ -52,6 +53,9 @@ parser.add_argument("--objects", nargs="+", default=["duck", "box", "can"],
                     help="built-in objects (default: %(default)s)")
 parser.add_argument("--limit", type=int, default=None,
                     help="at most N candidates per object (default: every ok candidate)")
+parser.add_argument("--redraw", metavar="CSV", default=None,
+                    help="redraw the tables and figure from the drake_check.csv of an "
+                         "earlier run instead of simulating (its objects, in its order)")
 parser.add_argument("--band", type=float, default=0.03,
                     help="a ratio further than this from 1 is a disagreement to explain "
                          "(default: %(default)s)")
@@ -64,7 +68,8 @@ TABLE_CSV = os.path.join(args.out, "drake_check.csv")
 TABLE_MD = os.path.join(args.out, "drake_check.md")
 FIGURE = os.path.join(args.out, "drake_check.png")
 try:
-    check_outputs([(TABLE_CSV, ()), (TABLE_MD, ()), (FIGURE, (".png",))], args.force)
+    check_outputs([(TABLE_CSV, ()), (TABLE_MD, ()), (FIGURE, (".png",))], args.force,
+                  inputs=[args.redraw])
 except ValueError as error:
     parser.error(str(error))
 
@@ -80,11 +85,15 @@ from softgrasp.simulate import grasp_from_candidate
 from softgrasp.simulate.drake_engine import run_drake_tests
 from softgrasp.simulate.drake_model import DrakeSettings, import_pydrake
 
+if not args.redraw:
+    try:
+        import_pydrake()
+    except ImportError as error:
+        parser.exit(2, f"drake_check: {error}\n")
 try:
-    import_pydrake()
-except ImportError as error:
-    parser.exit(2, f"drake_check: {error}\n")
-DRAKE_VERSION = importlib.metadata.version("drake")
+    DRAKE_VERSION = importlib.metadata.version("drake")
+except importlib.metadata.PackageNotFoundError:
+    DRAKE_VERSION = "(not installed)"
 MM = 1000.0
 TESTS = ("grip", "torsion", "worst")
 
@@ -136,27 +145,52 @@ def row_of(name, candidate, test, seconds) -> dict:
     return row
 
 
-# --- 1. Plan and test every ok candidate ----------------------------------------------
-settings = DrakeSettings()
-rows = []
+# --- 1. Plan and test every ok candidate (or read an earlier run) ---------------------
+def simulate_all() -> list:
+    """Plan each object and run the three tests on every ok candidate."""
+    settings = DrakeSettings()
+    rows = []
+    for name in args.objects:
+        result = plan(name)
+        ranked = result.ranked[: args.limit] if args.limit else result.ranked
+        for candidate in ranked:
+            grasp = grasp_from_candidate(candidate, result.surface, result.gripper, result.object,
+                                         result.settings, "probe")
+            for name_of_test in TESTS:
+                t0 = time.perf_counter()
+                (test,) = run_drake_tests(grasp, (name_of_test,), 2.0 * grasp.min_grip_force,
+                                          settings)
+                rows.append(row_of(name, candidate, test, time.perf_counter() - t0))
+                last = rows[-1]
+                print(f"{name} rank {candidate.rank} {test.test}: ratio {last['ratio']:.4f} = "
+                      f"ellipse {last['ellipse']:.4f} x surface {last['surface']:.4f} x "
+                      f"dynamics {last['dynamics']:.4f} {last['cause']} "
+                      f"({last['seconds']:.1f} s)", flush=True)
+        print(f"{name}: {len(ranked)} ok candidates by {time.perf_counter() - start:.0f} s")
+    return rows
+
+
+def read_rows(path: str) -> list:
+    """The rows of an earlier drake_check.csv, numbers as floats and flags as bools."""
+    flags = {"True": True, "False": False, "": None}
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    for row in rows:
+        for key, value in row.items():
+            if key in ("clipped", "held_at_1.1", "slipped_at_0.9"):
+                row[key] = flags.get(value, value)
+            elif key not in ("object", "surface_type", "test", "unit", "outcome",
+                             "instability", "cause"):
+                row[key] = float(value) if value else math.nan
+    return rows
+
+
 start = time.perf_counter()
-for name in args.objects:
-    result = plan(name)
-    ranked = result.ranked[: args.limit] if args.limit else result.ranked
-    for candidate in ranked:
-        grasp = grasp_from_candidate(candidate, result.surface, result.gripper, result.object,
-                                     result.settings, "probe")
-        for name_of_test in TESTS:
-            t0 = time.perf_counter()
-            (test,) = run_drake_tests(grasp, (name_of_test,), 2.0 * grasp.min_grip_force,
-                                      settings)
-            rows.append(row_of(name, candidate, test, time.perf_counter() - t0))
-            last = rows[-1]
-            print(f"{name} rank {candidate.rank} {test.test}: ratio {last['ratio']:.4f} = "
-                  f"ellipse {last['ellipse']:.4f} x surface {last['surface']:.4f} x "
-                  f"dynamics {last['dynamics']:.4f} {last['cause']} "
-                  f"({last['seconds']:.1f} s)", flush=True)
-    print(f"{name}: {len(ranked)} ok candidates by {time.perf_counter() - start:.0f} s")
+if args.redraw:
+    rows = read_rows(args.redraw)
+    args.objects = list(dict.fromkeys(r["object"] for r in rows))
+else:
+    rows = simulate_all()
 
 # --- 2. Tables -----------------------------------------------------------------------
 COLUMNS = list(rows[0])
@@ -237,6 +271,7 @@ import matplotlib.pyplot as plt
 
 figure, axes = plt.subplots(1, 4, figsize=(15, 4.2), sharey=True)
 markers = {"grip": "o", "torsion": "s", "worst": "^"}
+colours = {"grip": "tab:blue", "torsion": "tab:orange", "worst": "tab:green"}
 panels = (("ratio", "simulated / predicted"),
           ("ellipse", "ellipse: Coulomb limit on the plan's patch\n/ soft cone"),
           ("surface", "surface: limit on Drake's surface\n/ limit on the plan's patch"),
@@ -248,10 +283,14 @@ for ax, (key, title) in zip(axes, panels, strict=True):
                       and np.isfinite(r[key])]
             jitter = i + 0.25 * (TESTS.index(test) - 1)
             ax.scatter(np.full(len(values), jitter), values, marker=markers[test], s=18,
-                       label=test if i == 0 else None, alpha=0.7)
+                       color=colours[test], label=test if i == 0 else None, alpha=0.7)
     ax.axhspan(1 - args.band, 1 + args.band, color="0.9", zorder=0)
     ax.axhline(1.0, color="0.4", lw=0.8)
-    ax.set_xticks(range(len(args.objects)), args.objects)
+    failed = [sum(r["object"] == name and r["outcome"] == "unstable" and r["test"] == "grip"
+                  for r in rows) for name in args.objects]
+    ax.set_xticks(range(len(args.objects)),
+                  [f"{name}\n({n} did not hold)" if n else name
+                   for name, n in zip(args.objects, failed, strict=True)])
     ax.set_title(title, fontsize=9)
 axes[0].set_ylabel("ratio")
 axes[0].legend(fontsize=8)

@@ -16,7 +16,7 @@ contact surface. The plan's ``e_n`` is never an input.
     ``gravity_time`` (held: sliding slower than ``slip_speed`` in the second half of
     ``hold_time``). (The MuJoCo test lowers the grip instead; here that would draw the
     pads back over the curved surface, which Drake's rigid, regularised friction takes
-    for sliding that spends the friction: the built-in duck's best grasp then slipped at
+    for sliding that spends the friction: tried on the built-in duck's best grasp, it read
     1.25x its grip force.)
 ``torsion``
     No gravity, grip ``F`` per pad, a torque about the closing axis ramped to twice
