@@ -181,11 +181,11 @@ def ferrari_canny(contacts: Sequence[Contact], center: ArrayLike, torque_scale: 
         raise ValueError(f"norm must be one of {NORMS}, got {norm!r}")
     if isinstance(edges, bool) or not isinstance(edges, (int, np.integer)) or edges < 3:
         raise ValueError(f"edges must be an integer >= 3, got {edges!r}")
+    if method not in ("auto", "facet_pairs", "qhull"):
+        raise ValueError(f"method must be 'auto', 'facet_pairs' or 'qhull', got {method!r}")
     # The hull is taken where the wrenches are well scaled (``conditioning``): facets map
     # to facets, {n·x = o} to {(M n)·x' = o}, so the offsets come back exactly.
     frame = WrenchFrame.for_contacts(contacts, center, torque_scale)
-    if method not in ("auto", "facet_pairs", "qhull"):
-        raise ValueError(f"method must be 'auto', 'facet_pairs' or 'qhull', got {method!r}")
     if len(contacts) == 2 and method != "qhull":  # the facets in closed form, no 6-D hull
         pair = two_contact_polyhedral(contacts, frame, cone_directions(4, int(edges)), norm)
         if pair is not None:

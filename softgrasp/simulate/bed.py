@@ -45,7 +45,16 @@ import numpy as np
 from ..contact import Pad
 from ..contact.gap import MeshGap
 from ..contact.patch import mesh_contact_patch
-from .scene import GraspScene, SimSettings, _fmt, _quat, import_mujoco, pad_rotation
+from .scene import (
+    GraspScene,
+    SimSettings,
+    _fmt,
+    _quat,
+    import_mujoco,
+    model_xml,
+    pad_body_xml,
+    pad_rotation,
+)
 
 if TYPE_CHECKING:
     import mujoco
@@ -417,9 +426,6 @@ def _bed_xml(scene: BedScene, s: SimSettings) -> str:
     """The MJCF of a bed scene, with placeholder contact parameters (set after compiling)."""
     b = scene.bed
     com = np.asarray(scene.center_of_mass, dtype=float)
-    inertia = np.asarray(scene.inertia, dtype=float)
-    full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
-            inertia[1, 2]]
     planes, bodies, pairs = [], [], []
     size = b.plane_size
     imp = f"{b.impedance:.12g}"
@@ -442,32 +448,11 @@ def _bed_xml(scene: BedScene, s: SimSettings) -> str:
             pairs.append(f'<pair geom1="b{i}_{j}" geom2="s{i}_{j}" condim="3" '
                          f'friction="{pad.mu:.12g} {pad.mu:.12g} 0 0 0" solref="-1 -1" '
                          f'solreffriction="-1 -1" solimp="{imp} {imp} 0.001 0.5 2"/>')
-        half_sizes = _fmt([pad.thickness / 2, pad.width / 2, pad.height / 2])
-        bodies.append(
-            f'<body name="pad{i}" pos="{_fmt(centre)}" quat="{_fmt(_quat(rotation))}">'
-            f'<joint name="slide{i}" type="slide" axis="-1 0 0" damping="{s.pad_damping:.12g}"/>'
-            f'<inertial pos="0 0 0" mass="{s.pad_mass:.12g}" diaginertia="1e-5 1e-5 1e-5"/>'
-            f'<geom name="pad{i}" type="box" size="{half_sizes}" rgba="0.95 0.55 0.1 0.6"/>'
-            f'{"".join(geoms)}</body>')
-    return f"""
-<mujoco model="{scene.label}_bed">
-  <compiler inertiafromgeom="false" autolimits="true"/>
-  <option timestep="{s.timestep:.12g}" cone="elliptic" impratio="{b.impratio:.12g}"
-          noslip_iterations="{int(b.noslip_iterations)}" tolerance="{b.tolerance:.12g}"
-          gravity="0 0 0"/>
-  <default><geom contype="0" conaffinity="0"/></default>
-  <worldbody>
-    <body name="object" pos="{_fmt(com)}">
-      <freejoint name="object"/>
-      <inertial pos="0 0 0" mass="{scene.mass:.12g}" fullinertia="{_fmt(full)}"/>
-      {''.join(planes)}
-    </body>
-    {''.join(bodies)}
-  </worldbody>
-  <contact>{''.join(pairs)}</contact>
-  <equality><joint joint1="slide1" joint2="slide2" polycoef="0 1 0 0 0"/></equality>
-  <actuator><motor name="grip1" joint="slide1"/><motor name="grip2" joint="slide2"/></actuator>
-</mujoco>"""
+        bodies.append(pad_body_xml(i, pad, centre, rotation, s, "".join(geoms)))
+    option = (f'<option timestep="{s.timestep:.12g}" cone="elliptic" '
+              f'impratio="{b.impratio:.12g}" noslip_iterations="{int(b.noslip_iterations)}" '
+              f'tolerance="{b.tolerance:.12g}" gravity="0 0 0"/>')
+    return model_xml(scene, f"{scene.label}_bed", option, planes, bodies, pairs)
 
 
 def build_bed_model(scene: BedScene, settings: SimSettings | None = None) -> mujoco.MjModel:

@@ -242,6 +242,47 @@ def pad_rotation(pad: PadSpec) -> np.ndarray:
     return np.column_stack([out, across, np.cross(out, across)])
 
 
+def pad_body_xml(i: int, pad: PadSpec, centre: np.ndarray, rotation: np.ndarray,
+                 s: SimSettings, children: str = "") -> str:
+    """MJCF of pad ``i``: a box on slide joint ``slide{i}`` along its thickness axis, with
+    ``children`` (more geoms) attached."""
+    half_sizes = _fmt([pad.thickness / 2, pad.width / 2, pad.height / 2])
+    return (f'<body name="pad{i}" pos="{_fmt(centre)}" quat="{_fmt(_quat(rotation))}">'
+            f'<joint name="slide{i}" type="slide" axis="-1 0 0" damping="{s.pad_damping:.12g}"/>'
+            f'<inertial pos="0 0 0" mass="{s.pad_mass:.12g}" diaginertia="1e-5 1e-5 1e-5"/>'
+            f'<geom name="pad{i}" type="box" size="{half_sizes}" rgba="0.95 0.55 0.1 0.6"/>'
+            f'{children}</body>')
+
+
+def model_xml(scene: GraspScene, model: str, option: str, object_geoms: list, pads: list,
+              pairs: list, assets: str = "") -> str:
+    """The MJCF document every engine's scene shares: the free object at its centre of
+    mass with the scene's inertia and ``object_geoms``, the ``pads`` bodies, the explicit
+    contact ``pairs``, the coupled slides and their motors; ``option`` is the whole
+    ``<option>`` element."""
+    inertia = np.asarray(scene.inertia, dtype=float)
+    full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
+            inertia[1, 2]]
+    return f"""
+<mujoco model="{model}">
+  <compiler inertiafromgeom="false" autolimits="true"/>
+  {option}
+  <default><geom contype="0" conaffinity="0"/></default>
+  {assets}
+  <worldbody>
+    <body name="object" pos="{_fmt(scene.center_of_mass)}">
+      <freejoint name="object"/>
+      <inertial pos="0 0 0" mass="{scene.mass:.12g}" fullinertia="{_fmt(full)}"/>
+      {''.join(object_geoms)}
+    </body>
+    {''.join(pads)}
+  </worldbody>
+  <contact>{''.join(pairs)}</contact>
+  <equality><joint joint1="slide1" joint2="slide2" polycoef="0 1 0 0 0"/></equality>
+  <actuator><motor name="grip1" joint="slide1"/><motor name="grip2" joint="slide2"/></actuator>
+</mujoco>"""
+
+
 def build_model(scene: GraspScene, settings: SimSettings | None = None) -> mujoco.MjModel:
     """Compile the scene into a ``mujoco.MjModel``.
 
@@ -253,9 +294,6 @@ def build_model(scene: GraspScene, settings: SimSettings | None = None) -> mujoc
     mujoco = import_mujoco()
     s = settings or SimSettings()
     com = np.asarray(scene.center_of_mass, dtype=float)
-    inertia = np.asarray(scene.inertia, dtype=float)
-    full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
-            inertia[1, 2]]
     assets, object_geoms, pads, pairs = [], [], [], []
     for i, pad in enumerate(scene.pads, start=1):
         n = np.asarray(pad.normal, dtype=float)
@@ -271,39 +309,17 @@ def build_model(scene: GraspScene, settings: SimSettings | None = None) -> mujoc
                                 f'rgba="0.2 0.6 0.9 1"/>')
         rotation = pad_rotation(pad)
         centre = np.asarray(pad.face_center, dtype=float) - 0.5 * pad.thickness * n
-        half_sizes = _fmt([pad.thickness / 2, pad.width / 2, pad.height / 2])
-        pads.append(
-            f'<body name="pad{i}" pos="{_fmt(centre)}" quat="{_fmt(_quat(rotation))}">'
-            f'<joint name="slide{i}" type="slide" axis="-1 0 0" damping="{s.pad_damping:.12g}"/>'
-            f'<inertial pos="0 0 0" mass="{s.pad_mass:.12g}" diaginertia="1e-5 1e-5 1e-5"/>'
-            f'<geom name="pad{i}" type="box" size="{half_sizes}" rgba="0.95 0.55 0.1 0.6"/>'
-            f'</body>')
+        pads.append(pad_body_xml(i, pad, centre, rotation, s))
         torsion = pad.mu * pad.en if s.condim == 4 else 0.0
         pairs.append(f'<pair geom1="pad{i}" geom2="piece{i}" condim="{s.condim}" '
                      f'friction="{pad.mu:.12g} {pad.mu:.12g} {max(torsion, 0.0):.12g} 0 0" '
                      f'solref="{_fmt(s.solref)}" solimp="{_fmt(s.solimp)}"/>')
     multiccd = "enable" if s.multiccd else "disable"
-    xml = f"""
-<mujoco model="{scene.label}">
-  <compiler inertiafromgeom="false" autolimits="true"/>
-  <option timestep="{s.timestep:.12g}" cone="{s.cone}" impratio="{s.impratio:.12g}"
-          noslip_iterations="{int(s.noslip_iterations)}" gravity="0 0 0">
-    <flag multiccd="{multiccd}"/>
-  </option>
-  <default><geom contype="0" conaffinity="0"/></default>
-  <asset>{''.join(assets)}</asset>
-  <worldbody>
-    <body name="object" pos="{_fmt(com)}">
-      <freejoint name="object"/>
-      <inertial pos="0 0 0" mass="{scene.mass:.12g}" fullinertia="{_fmt(full)}"/>
-      {''.join(object_geoms)}
-    </body>
-    {''.join(pads)}
-  </worldbody>
-  <contact>{''.join(pairs)}</contact>
-  <equality><joint joint1="slide1" joint2="slide2" polycoef="0 1 0 0 0"/></equality>
-  <actuator><motor name="grip1" joint="slide1"/><motor name="grip2" joint="slide2"/></actuator>
-</mujoco>"""
+    option = (f'<option timestep="{s.timestep:.12g}" cone="{s.cone}" '
+              f'impratio="{s.impratio:.12g}" noslip_iterations="{int(s.noslip_iterations)}" '
+              f'gravity="0 0 0"><flag multiccd="{multiccd}"/></option>')
+    xml = model_xml(scene, scene.label, option, object_geoms, pads, pairs,
+                    f"<asset>{''.join(assets)}</asset>")
     try:
         return mujoco.MjModel.from_xml_string(xml)
     except ValueError as exc:
