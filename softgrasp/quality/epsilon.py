@@ -40,6 +40,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from functools import lru_cache
+from typing import cast
 
 import clarabel
 import numpy as np
@@ -164,7 +165,9 @@ def _closure_margin(space: WrenchSpace, backend: str) -> tuple[float, np.ndarray
 
         z = cp.Variable((k, 4))
         s = cp.Variable()
-        balance = sum(space.M[i] @ z[i] for i in range(k)) == 0
+        # sum() of expressions is typed ``Any | int``; the comparison is a constraint.
+        balance = cast("cp.constraints.Constraint",
+                       sum(space.M[i] @ z[i] for i in range(k)) == 0)
         constraints = [balance, cp.sum(z[:, 0]) == 1]
         constraints += [cp.SOC(z[i, 0] - s, z[i, 1:]) for i in range(k)]
         problem = cp.Problem(cp.Maximize(s), constraints)

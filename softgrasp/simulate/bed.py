@@ -60,7 +60,8 @@ if TYPE_CHECKING:
     import mujoco
     import trimesh
 
-__all__ = ["BedScene", "BedSettings", "PadBed", "bed_scene", "build_bed_model", "pad_bed"]
+__all__ = ["BedScene", "BedSettings", "PadBed", "bed_option", "bed_parts", "bed_scene",
+           "build_bed_model", "pad_bed", "tune_bed_contacts"]
 
 LOCATE_RESOLUTION = 64  # grid intervals of the pass that finds the touch and the window
 MIN_PRESSED_NODES = 9  # fewer nodes under the planned press: refine the window's grid
@@ -422,10 +423,15 @@ def _frame_with_z(direction: np.ndarray) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _bed_xml(scene: BedScene, s: SimSettings) -> str:
-    """The MJCF of a bed scene, with placeholder contact parameters (set after compiling)."""
+def bed_parts(scene: BedScene, s: SimSettings, origin: np.ndarray | None = None,
+              pad_attributes: str = "") -> tuple[list, list, list]:
+    """The MJCF pieces of a bed scene: the object's plane boxes, the two pad bodies (placed
+    relative to ``origin``, m, the frame of the body they hang from; the world's by
+    default) with their node spheres, and one explicit pair per node (placeholder contact
+    parameters, set by :func:`tune_bed_contacts` after compiling)."""
     b = scene.bed
     com = np.asarray(scene.center_of_mass, dtype=float)
+    base = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
     planes, bodies, pairs = [], [], []
     size = b.plane_size
     imp = f"{b.impedance:.12g}"
@@ -448,11 +454,47 @@ def _bed_xml(scene: BedScene, s: SimSettings) -> str:
             pairs.append(f'<pair geom1="b{i}_{j}" geom2="s{i}_{j}" condim="3" '
                          f'friction="{pad.mu:.12g} {pad.mu:.12g} 0 0 0" solref="-1 -1" '
                          f'solreffriction="-1 -1" solimp="{imp} {imp} 0.001 0.5 2"/>')
-        bodies.append(pad_body_xml(i, pad, centre, rotation, s, "".join(geoms)))
-    option = (f'<option timestep="{s.timestep:.12g}" cone="elliptic" '
-              f'impratio="{b.impratio:.12g}" noslip_iterations="{int(b.noslip_iterations)}" '
-              f'tolerance="{b.tolerance:.12g}" gravity="0 0 0"/>')
-    return model_xml(scene, f"{scene.label}_bed", option, planes, bodies, pairs)
+        bodies.append(pad_body_xml(i, pad, centre - base, rotation, s, "".join(geoms),
+                                   pad_attributes))
+    return planes, bodies, pairs
+
+
+def bed_option(scene: BedScene, s: SimSettings, gravity: str = "0 0 0") -> str:
+    """The ``<option>`` element of a bed scene (elliptic cones, the bed's solver settings)."""
+    b = scene.bed
+    return (f'<option timestep="{s.timestep:.12g}" cone="elliptic" '
+            f'impratio="{b.impratio:.12g}" noslip_iterations="{int(b.noslip_iterations)}" '
+            f'tolerance="{b.tolerance:.12g}" gravity="{gravity}"/>')
+
+
+def _bed_xml(scene: BedScene, s: SimSettings) -> str:
+    """The MJCF of a bed scene, with placeholder contact parameters (set after compiling)."""
+    planes, bodies, pairs = bed_parts(scene, s)
+    return model_xml(scene, f"{scene.label}_bed", bed_option(scene, s), planes, bodies, pairs)
+
+
+def tune_bed_contacts(model: mujoco.MjModel, scene: BedScene, s: SimSettings) -> None:
+    """Set every node pair's spring and damper (the first pairs of ``model``, in the order
+    of :func:`bed_parts`) to the Winkler bed's, in MuJoCo's direct format (see the module
+    docstring)."""
+    mujoco = import_mujoco()
+    d = scene.bed.impedance
+    obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "object")
+    start = 0
+    for i, (bed, stiffness) in enumerate(zip(scene.beds, scene.stiffness, strict=True),
+                                         start=1):
+        pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"pad{i}")
+        # The diagonal MuJoCo's impedance scales every contact row of this body pair by.
+        scale = (1.0 - d) * float(model.body_invweight0[obj, 0] + model.body_invweight0[pad, 0])
+        spring = stiffness * bed.cell_area  # N/m per node
+        pressed = np.count_nonzero(bed.gaps < scene.depth)
+        reference = stiffness * bed.cell_area * max(pressed, 1)  # N/m of the planned press
+        reduced = s.pad_mass * scene.mass / (s.pad_mass + scene.mass)
+        damper = 2.0 * scene.bed.damping_ratio * math.sqrt(reduced / reference) * spring
+        rows = slice(start, start + len(bed.gaps))
+        model.pair_solref[rows] = [-spring * scale, -damper * scale]
+        model.pair_solreffriction[rows] = [-1.0, -scene.bed.friction_damping / s.timestep * d]
+        start += len(bed.gaps)
 
 
 def build_bed_model(scene: BedScene, settings: SimSettings | None = None) -> mujoco.MjModel:
@@ -472,21 +514,5 @@ def build_bed_model(scene: BedScene, settings: SimSettings | None = None) -> muj
         model = mujoco.MjModel.from_xml_string(_bed_xml(scene, s))
     except ValueError as exc:
         raise ValueError(f"scene {scene.label!r}: MuJoCo could not compile it: {exc}") from None
-    d = scene.bed.impedance
-    obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "object")
-    start = 0
-    for i, (bed, stiffness) in enumerate(zip(scene.beds, scene.stiffness, strict=True),
-                                         start=1):
-        pad = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, f"pad{i}")
-        # The diagonal MuJoCo's impedance scales every contact row of this body pair by.
-        scale = (1.0 - d) * float(model.body_invweight0[obj, 0] + model.body_invweight0[pad, 0])
-        spring = stiffness * bed.cell_area  # N/m per node
-        pressed = np.count_nonzero(bed.gaps < scene.depth)
-        reference = stiffness * bed.cell_area * max(pressed, 1)  # N/m of the planned press
-        reduced = s.pad_mass * scene.mass / (s.pad_mass + scene.mass)
-        damper = 2.0 * scene.bed.damping_ratio * math.sqrt(reduced / reference) * spring
-        rows = slice(start, start + len(bed.gaps))
-        model.pair_solref[rows] = [-spring * scale, -damper * scale]
-        model.pair_solreffriction[rows] = [-1.0, -scene.bed.friction_damping / s.timestep * d]
-        start += len(bed.gaps)
+    tune_bed_contacts(model, scene, s)
     return model

@@ -292,6 +292,10 @@ def _grip_force(value, grasp: PlannedGrasp) -> float:
     ``min_grip_force``)."""
     if value is None:
         return 2.0 * grasp.min_grip_force
+    return _checked_force(value)
+
+
+def _checked_force(value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
             math.isfinite(value) and value > 0):
         raise ValueError(f"grip_force: must be a positive number of newtons, got {value!r}")
@@ -303,7 +307,7 @@ def simulate_plan(
     test: str | Iterable[str] = "all", pieces: str = "mesh",
     grip_force: float | None = None, settings: Any = None,
     mesh: Surface | trimesh.Trimesh | str | os.PathLike | None = None,
-    engine: str = "mujoco",
+    engine: str | None = None,
 ) -> SimulationReport:
     """Rebuild a planned grasp in a physics engine and run its slip tests.
 
@@ -313,19 +317,23 @@ def simulate_plan(
         The JSON of ``softgrasp plan`` (or its dict / the result it came from).
     candidate : int
         Rank of the candidate (1 = best).
-    test : {"grip", "torsion", "worst", "all"} or sequence of them
+    test : {"grip", "torsion", "worst", "all", "lift"} or sequence of them
+        ``"lift"`` (alone) is the lift-and-shake execution test
+        (:mod:`softgrasp.simulate.lift`) on the ``mujoco-bed`` pads.
     pieces : {"mesh", "probe"}
         Collision pieces of the ``mujoco`` engine (:mod:`softgrasp.simulate.rebuild`);
         the other engines press the mesh itself and take only ``"mesh"``.
     grip_force : float, optional
         Motor force per pad for ``torsion`` and ``worst``, N (default: twice the plan's
-        ``min_grip_force``).
+        ``min_grip_force``); for ``lift`` a fixed squeeze instead of the settings'.
     settings : optional
-        The engine's settings (``SimSettings``; ``BedSettings`` for ``mujoco-bed``).
+        The engine's settings (``SimSettings``; ``BedSettings`` for ``mujoco-bed``;
+        ``LiftSettings`` for ``lift``).
     mesh : optional
         The object, instead of reloading the plan's ``source``.
-    engine : {"mujoco", "mujoco-bed", "drake"}
-        See :data:`ENGINES`.
+    engine : {"mujoco", "mujoco-bed", "drake"}, optional
+        See :data:`ENGINES` (default ``mujoco``; ``mujoco-bed`` for ``lift``, the only
+        engine it runs on).
 
     Returns
     -------
@@ -338,6 +346,9 @@ def simulate_plan(
     ValueError
         Bad input (named).
     """
+    if _is_lift(test):
+        return _simulate_lift(plan, candidate, pieces, grip_force, settings, mesh, engine)
+    engine = engine or "mujoco"
     entry = get_engine(engine)
     run = entry.load()
     names = _tests(test)
@@ -358,3 +369,38 @@ def simulate_plan(
                             tests, _default_settings(engine, settings), mujoco_version,
                             time.perf_counter() - start, engine, tuple(pieces_used),
                             _fallbacks(grasp, tests, entry.uses_pieces), entry.version())
+
+
+def _is_lift(test) -> bool:
+    names = (test,) if isinstance(test, str) or test is None else tuple(test)
+    if "lift" not in names:
+        return False
+    if names != ("lift",):
+        raise ValueError(f"test: the lift test runs alone, got {names!r}")
+    return True
+
+
+def _simulate_lift(plan, candidate: int, pieces: str, grip_force, settings, mesh,
+                   engine: str | None) -> SimulationReport:
+    """:func:`simulate_plan` for the lift-and-shake test (on the bed pads only)."""
+    from .lift import LiftSettings, run_lift_test
+
+    if engine not in (None, "mujoco-bed"):
+        raise ValueError(f"engine: the lift test runs on --engine mujoco-bed (pads as "
+                         f"Winkler beds pressed into the mesh, no e_n read), got {engine!r}")
+    if pieces != "mesh":
+        raise ValueError("pieces: the lift test presses the pads into the mesh itself; "
+                         "'probe' pieces belong to the slip tests of --engine mujoco")
+    if grip_force is not None:
+        grip_force = _checked_force(grip_force)
+    settings = settings if settings is not None else LiftSettings()
+    entry = get_engine("mujoco-bed")
+    entry.load()
+    start = time.perf_counter()
+    grasp = grasp_from_plan(plan, candidate, "probe", mesh)
+    tests = run_lift_test(grasp, ("lift",), grip_force, settings)
+    return SimulationReport(grasp.source, grasp.units, grasp.rank, grasp.index, "mesh",
+                            tests, settings, _mujoco_version().split(" ", 1)[1],
+                            time.perf_counter() - start, entry.name,
+                            ("mesh",) * len(grasp.contacts), _fallbacks(grasp, tests, False),
+                            entry.version())

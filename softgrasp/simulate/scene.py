@@ -243,11 +243,12 @@ def pad_rotation(pad: PadSpec) -> np.ndarray:
 
 
 def pad_body_xml(i: int, pad: PadSpec, centre: np.ndarray, rotation: np.ndarray,
-                 s: SimSettings, children: str = "") -> str:
+                 s: SimSettings, children: str = "", attributes: str = "") -> str:
     """MJCF of pad ``i``: a box on slide joint ``slide{i}`` along its thickness axis, with
-    ``children`` (more geoms) attached."""
+    ``children`` (more geoms) attached and ``attributes`` added to its body element."""
     half_sizes = _fmt([pad.thickness / 2, pad.width / 2, pad.height / 2])
-    return (f'<body name="pad{i}" pos="{_fmt(centre)}" quat="{_fmt(_quat(rotation))}">'
+    extra = f" {attributes}" if attributes else ""
+    return (f'<body name="pad{i}" pos="{_fmt(centre)}" quat="{_fmt(_quat(rotation))}"{extra}>'
             f'<joint name="slide{i}" type="slide" axis="-1 0 0" damping="{s.pad_damping:.12g}"/>'
             f'<inertial pos="0 0 0" mass="{s.pad_mass:.12g}" diaginertia="1e-5 1e-5 1e-5"/>'
             f'<geom name="pad{i}" type="box" size="{half_sizes}" rgba="0.95 0.55 0.1 0.6"/>'
