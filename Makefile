@@ -64,10 +64,10 @@ sysdeps:
 		fi; \
 	fi
 
-$(STAMP): pyproject.toml | sysdeps
+$(STAMP): pyproject.toml constraints.txt | sysdeps
 	@test -x $(PY) || $(PYTHON_BOOT) -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e '.[dev,sim,dask,parquet,show,fem,drake]'
+	$(PY) -m pip install -q -c constraints.txt -e '.[dev,sim,dask,parquet,show,fem,drake]'
 	@touch $(STAMP)
 
 clean-venv:

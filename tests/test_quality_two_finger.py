@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.spatial import ConvexHull
+from scipy.spatial import ConvexHull, QhullError
 
 from softgrasp.quality import Contact, unit_wrench_sets, wrench_ball
 from softgrasp.quality.epsilon import WrenchSpace
@@ -44,7 +44,11 @@ def unit_vectors(rng, count):
 def qhull_offset(c, B, points_1, points_2):
     """Signed inradius of conv(P_1, P_2) straight from a 6-D qhull (the reference)."""
     points = np.concatenate([c[0] + points_1 @ B[0].T, c[1] + points_2 @ B[1].T])
-    return float((-ConvexHull(points).equations[:, 6]).min())
+    try:
+        hull = ConvexHull(points)
+    except QhullError:  # a near-duplicate ridge merged too widely: allow it, as qhull advises
+        hull = ConvexHull(points, qhull_options="Qx Q12")
+    return float((-hull.equations[:, 6]).min())
 
 
 def sampled_minimum(contacts, center, count=20_000, seed=0):
