@@ -7,6 +7,8 @@
 - :mod:`~softgrasp.planner.score` -- the quality programs of a two-pad grasp
 - :mod:`~softgrasp.planner.stages` -- filter, place, collide, score, rank
 - :mod:`~softgrasp.planner.plan` -- :func:`plan`, the stages in order
+- :mod:`~softgrasp.planner.antipodal` -- the antipodal baseline (sampled point pairs)
+  through the same stages, ranked by the point-contact epsilon
 """
 
 from ..surface import ObjectProperties

@@ -253,17 +253,21 @@ def patch_load_points(patch: ContactPatch) -> tuple[np.ndarray, np.ndarray]:
     return patch.pad.to_world(xi[mask], eta[mask], along), delta[mask]
 
 
-def surface_contact(surface: Surface, segment: Segment, posture: Posture, pad: Pad,
+def surface_contact(surface: Surface, segment: Segment | None, posture: Posture, pad: Pad,
                     gripper: Gripper, resolution: int,
                     bounds: FaceBounds | None = None) -> ContactResult:
     """One pad's Winkler patch on the surface (its triangles, or the region's quadric
     when it has none); ``bounds`` of the surface's contact mesh, when given, speed up
     finding the triangles under the pad. The quadric's patch is left out (``quadric`` is
-    None): :func:`with_quadric` adds it to the grasps that are evaluated."""
+    None): :func:`with_quadric` adds it to the grasps that are evaluated. ``segment``
+    may be None (a posture on no region) only on a surface with a contact mesh."""
     mesh = surface.contact_mesh
     if mesh is not None:
         patch = _mesh_patch(mesh, pad, gripper, resolution,
                             bounds if bounds is not None and bounds.mesh is mesh else None)
+    elif segment is None:
+        raise ValueError("segment: a posture on no region needs a surface with a contact "
+                         "mesh to press its pads into")
     else:
         patch = quadric_contact_patch(segment.coefficients, pad, gripper.press_depth,
                                       resolution, slide_to_contact=True)

@@ -28,9 +28,9 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -54,7 +54,7 @@ if TYPE_CHECKING:
     from ..segmentation import Segment
 
 __all__ = ["MIN_SEEN_FRACTION", "Evaluation", "PadPlacement", "collide", "evaluate",
-           "geometric_filter", "place_pads", "rank", "score"]
+           "geometric_filter", "place_pads", "rank", "region_of", "score"]
 
 MIN_SEEN_FRACTION = 0.5
 """A contact whose patch has less than this fraction of its load on observed surface is
@@ -152,8 +152,9 @@ def geometric_filter(postures: Sequence[Posture], members: Iterable[int],
     return rejected, pending
 
 
-def place_pads(ev: Evaluation, segment: Segment, first: Posture) -> PadPlacement:
-    """Slide both pads of ``first`` onto the surface and press them (the patches)."""
+def place_pads(ev: Evaluation, segment: Segment | None, first: Posture) -> PadPlacement:
+    """Slide both pads of ``first`` onto the surface and press them (the patches);
+    ``segment`` None for a posture on no region (the surface must have a contact mesh)."""
     g = ev.gripper
     t0 = time.perf_counter()
     segments = _pad_segments(ev, segment, first)
@@ -178,7 +179,7 @@ def place_pads(ev: Evaluation, segment: Segment, first: Posture) -> PadPlacement
     return PadPlacement(contacts, faces, opening, "ok", "")
 
 
-def collide(ev: Evaluation, segment: Segment, first: Posture, placement: PadPlacement,
+def collide(ev: Evaluation, segment: Segment | None, first: Posture, placement: PadPlacement,
             approach_sign: float) -> tuple[CollisionReport, list]:
     """The gripper's bodies in the pressed pose against the surface (one approach sign)."""
     t0 = time.perf_counter()
@@ -189,7 +190,7 @@ def collide(ev: Evaluation, segment: Segment, first: Posture, placement: PadPlac
     return report, boxes
 
 
-def _pad_segments(ev: Evaluation, segment: Segment, first: Posture) -> tuple:
+def _pad_segments(ev: Evaluation, segment: Segment | None, first: Posture) -> tuple:
     """Each pad's region: a plane pair's second pad presses its own face."""
     return (segment, segment if first.partner_id is None else ev.segments[first.partner_id])
 
@@ -251,12 +252,19 @@ def _placed(ev: Evaluation, index: int, posture: Posture, first: Posture,
                       flags=("unseen_contact",) if unseen else (), **fields)
 
 
+def region_of(ev: Evaluation, posture: Posture) -> Segment | None:
+    """The region a posture was generated on; None for ``segment_id < 0`` (postures on no
+    region, such as :mod:`softgrasp.planner.antipodal`'s: their pads press the contact
+    mesh and they get no quadric patch)."""
+    return ev.segments[posture.segment_id] if posture.segment_id >= 0 else None
+
+
 def _evaluate_group(ev: Evaluation, postures, members) -> list:
     results, pending = geometric_filter(postures, members, ev.gripper)
     if not pending:
         return results
     first = postures[members[0]]
-    segment = ev.segments[first.segment_id]
+    segment = region_of(ev, first)
     placement = place_pads(ev, segment, first)
     if placement.status != "ok":
         return results + [(i, _placed(ev, i, postures[i], first, placement,
@@ -279,7 +287,9 @@ def _evaluate_group(ev: Evaluation, postures, members) -> list:
                                            reason, parts)))
             continue
         if quality is None:
-            scored = add_quadric(ev, segment, first, placement)
+            # A posture on no region has no quadric patch beside the surface's.
+            scored = placement if segment is None else add_quadric(ev, segment, first,
+                                                                   placement)
             quality = score(ev, scored)
         results.append((index, _placed(ev, index, p, first, scored, "ok", "evaluated",
                                        quality=quality)))
@@ -307,14 +317,15 @@ def evaluate(ev: Evaluation, postures: Sequence[Posture], progress: bool = False
     return out
 
 
-def rank(candidates: Sequence[Candidate]) -> tuple[list, list]:
-    """Rank the ``ok`` candidates (best first, see
+def rank(candidates: Sequence[Candidate],
+         key: Callable[[Candidate], Any] = ranking_key) -> tuple[list, list]:
+    """Rank the ``ok`` candidates (best first: smallest ``key``, by default
     :func:`softgrasp.planner.score.ranking_key`).
 
     Returns ``(candidates, ranked)``: every candidate in generation order with its rank
     set, and the ranked ones.
     """
-    ok = sorted((c for c in candidates if c.status == "ok"), key=ranking_key)
+    ok = sorted((c for c in candidates if c.status == "ok"), key=key)
     rank_of = {c.index: r for r, c in enumerate(ok, start=1)}
     candidates = [dataclasses.replace(c, rank=rank_of.get(c.index)) for c in candidates]
     return candidates, [candidates[c.index] for c in ok]

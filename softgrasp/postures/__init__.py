@@ -7,10 +7,10 @@
 """
 
 from .plane_pairs import PlaneFace, plane_faces, plane_pair_postures
-from .quadrics import GRASPABLE_TYPES, Posture, generate_postures, postures_for_segment
+from .quadrics import ANTIPODAL, GRASPABLE_TYPES, Posture, generate_postures, postures_for_segment
 
-__all__ = ["GRASPABLE_TYPES", "PlaneFace", "Posture", "drop_repeats", "generate_postures",
-           "plane_faces", "plane_pair_postures", "postures_for_segment"]
+__all__ = ["ANTIPODAL", "GRASPABLE_TYPES", "PlaneFace", "Posture", "drop_repeats",
+           "generate_postures", "plane_faces", "plane_pair_postures", "postures_for_segment"]
 
 
 def drop_repeats(postures: list, distance: float, angle_deg: float = 10.0,

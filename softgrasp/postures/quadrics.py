@@ -42,8 +42,18 @@ from ..shapes import ELLIPSOID, ELLIPTIC_CYLINDER, GRASPABLE_TYPES
 if TYPE_CHECKING:
     from ..segmentation import Segment
 
-__all__ = ["GRASPABLE_TYPES", "Posture", "postures_for_segment", "generate_postures"]
+__all__ = ["ANTIPODAL", "GRASPABLE_TYPES", "Posture", "postures_for_segment",
+           "generate_postures"]
 CYLINDER_HEIGHTS = (0.0, 0.25, -0.25)  # fractions of l: middle, upper, lower (Sec. V-B)
+ANTIPODAL = "antipodal"
+"""``Posture.surface`` of a posture on a sampled antipodal point pair (no region,
+``segment_id = -1``; :mod:`softgrasp.planner.antipodal`)."""
+
+
+def _line(direction: np.ndarray) -> np.ndarray:
+    """A direction up to sign: turned so that its largest-magnitude component is positive
+    (``v`` and ``-v`` give the same array, bit for bit)."""
+    return -direction if direction[int(np.argmax(np.abs(direction)))] < 0 else direction
 
 
 @dataclass(frozen=True)
@@ -54,7 +64,8 @@ class Posture:
     ----------
     segment_id : int
     surface : str
-        ``"ellipsoid"``, ``"elliptic_cylinder"`` or ``"plane_pair"``.
+        ``"ellipsoid"``, ``"elliptic_cylinder"``, ``"plane_pair"`` or ``"antipodal"``
+        (:data:`ANTIPODAL`: on no region, ``segment_id`` -1).
     position : (3,) ndarray
         Grasp centre on the quadric's axis (or centre), m; the pads start on the quadric
         at ``position ± half_width · closing``.
@@ -62,7 +73,8 @@ class Posture:
         Orthogonal unit vectors; ``across = approach x closing`` completes the frame.
     approach_axis, closing_axis : int
         Indices into the region's ``axes`` (0..2); for a plane pair, the approach's index
-        among the overlap's four in-plane directions, and -1.
+        among the overlap's four in-plane directions, and -1; -1 and -1 for an antipodal
+        pair.
     height : float
         Offset of ``position`` along the generatrix from the region's middle, m (0 for
         ellipsoids).
@@ -104,11 +116,17 @@ class Posture:
         On a quadric, flipping the approach sign or turning the closing direction by 180
         degrees moves no pad (the fingers swap), so only the palm and finger bodies
         differ. A plane pair's pads sit where each approach direction reaches in, so its
-        postures share nothing.
+        postures share nothing. An antipodal pair's postures have no axes: theirs put
+        the pads on the same patches only when the pads' width line (``across``) is the
+        same, the approach sign flipped; turned about the closing line the rectangular
+        pads press other patches, so those lines are part of the key.
         """
         # The position too: a posture lifted off the table has its own pads.
-        return (self.segment_id, self.partner_id, self.approach_axis, self.closing_axis,
-                round(self.height, 12), *np.round(self.position, 9))
+        key = (self.segment_id, self.partner_id, self.approach_axis, self.closing_axis,
+               round(self.height, 12), *np.round(self.position, 9))
+        if self.surface == ANTIPODAL:
+            key += (*np.round(_line(self.across), 9), *np.round(_line(self.closing), 9))
+        return key
 
 
 def _tip_curvature(semi: np.ndarray, tip: int, along: int, surface: str) -> float:

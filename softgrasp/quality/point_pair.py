@@ -100,7 +100,8 @@ def _array(value: ArrayLike, name: str, shape: tuple) -> np.ndarray:
     return array
 
 
-def _validated(points, normals, mu, center_of_mass, torque_scale, edges) -> tuple:
+def _validated(points, normals, mu, center_of_mass, torque_scale,
+               edges) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, float, int]:
     points = _array(points, "points", (None, 3))
     if len(points) == 0:
         raise ValueError("points: need at least one contact, got none")
