@@ -32,16 +32,31 @@ from softgrasp.simulate.lift import (  # noqa: E402
     lift_test,
     load_lift_settings,
 )
+from softgrasp.simulate.lift_study import (  # noqa: E402
+    SAME_PLACEMENT,
+    LiftStudy,
+    lift_study,
+    placement_ranks,
+    placements,
+    planner_orders,
+    study_rows,
+)
+from softgrasp.simulate.lift_table import benchmark_rows, wilson_interval  # noqa: E402
 from softgrasp.simulate.rebuild import PlannedGrasp  # noqa: E402
 from softgrasp.surface import load_surface  # noqa: E402
+from softgrasp.sweep import load_config  # noqa: E402
+from softgrasp.sweep.analysis import read_table  # noqa: E402
+from softgrasp.sweep.config import expand_points  # noqa: E402
+from softgrasp.sweep.parameters import ConfigError  # noqa: E402
 
 MU, MASS, G = 0.5, 0.1, 9.80665
 QUIET = {"shake_translation": 0.0, "shake_rotation": 0.0}
 
 
-def pinch(rotation=None, shift=None) -> PlannedGrasp:
-    """A 6 cm cube of 100 g squeezed across x by two 2 cm pads, gravity along -z; the
-    whole scene (mesh, pads, gravity) turned by ``rotation`` and moved by ``shift``."""
+def pinch(rotation=None, shift=None, mass=MASS, gravity=None) -> PlannedGrasp:
+    """A 6 cm cube of ``mass`` kg squeezed across x by two 2 cm pads, gravity along -z; the
+    whole scene (mesh, pads, gravity) turned by ``rotation`` and moved by ``shift``
+    (``gravity``, given, stays as it is)."""
     rotation = np.eye(3) if rotation is None else rotation
     shift = np.zeros(3) if shift is None else shift
     box = trimesh.creation.box([0.06, 0.06, 0.06])
@@ -54,10 +69,10 @@ def pinch(rotation=None, shift=None) -> PlannedGrasp:
         pads.append(PadSpec(point, normal, rotation @ np.array([0.0, 1.0, 0.0]), 0.02, 0.02,
                             0.006, MU, 0.0077, point))
         contacts.append(Contact(point, normal, MU, 0.0077, "soft"))
-    gravity = rotation @ np.array([0.0, 0.0, -1.0])
-    scene = GraspScene(MASS, com, MASS * 6e-4 * np.eye(3), gravity, tuple(pads), 0.03,
+    gravity = rotation @ np.array([0.0, 0.0, -1.0]) if gravity is None else gravity
+    scene = GraspScene(mass, com, mass * 6e-4 * np.eye(3), gravity, tuple(pads), 0.03,
                        label="lift_pinch")
-    return PlannedGrasp(scene, tuple(contacts), MASS * G / (2 * MU), float("nan"), 1e-3, 30,
+    return PlannedGrasp(scene, tuple(contacts), mass * G / (2 * MU), float("nan"), 1e-3, 30,
                         1, 0, "pinch", "m", (), ("mesh", "mesh"), (), load_surface(box, "m"),
                         0.002)
 
@@ -101,22 +116,37 @@ def test_the_trial_does_not_depend_on_where_the_scene_is_or_how_it_is_turned():
     rotation = trimesh.transformations.rotation_matrix(angle, axis)[:3, :3]
     scenes = (pinch(shift=np.array([0.4, -0.3, 0.8])), pinch(rotation, np.zeros(3)),
               pinch(rotation, np.array([-0.2, 0.5, 0.1])))
-    # On a frictionless table its motion in the hand is the same to micrometres.
+    # On a frictionless table the trial is the same to rounding.
     smooth = LiftSettings(table_friction=0.0)
     reference = lift_test(pinch(), smooth)
     for moved in scenes:
         trial = lift_test(moved, smooth)
         assert trial.success == reference.success and trial.outcome == reference.outcome
-        assert trial.lifted == pytest.approx(reference.lifted, abs=2e-4)
-        assert trial.max_translation == pytest.approx(reference.max_translation, abs=2e-5)
+        assert trial.lifted == pytest.approx(reference.lifted, abs=1e-6)
+        assert trial.max_translation == pytest.approx(reference.max_translation, abs=1e-6)
     # With table friction the pads' settling against it breaks the pinch's symmetry one
-    # way or the other by rounding, a few tenths of a millimetre: far inside the tolerance.
+    # way or the other by rounding: some hundredths of a millimetre.
     reference = lift_test(pinch())
     for moved in scenes:
         trial = lift_test(moved)
         assert trial.success == reference.success and trial.outcome == reference.outcome
-        assert trial.lifted == pytest.approx(reference.lifted, abs=5e-4)
-        assert trial.max_translation < 0.3 * LiftSettings().max_translation
+        assert trial.lifted == pytest.approx(reference.lifted, abs=5e-5)
+        assert trial.max_translation == pytest.approx(reference.max_translation, abs=5e-5)
+
+
+def test_a_heavy_object_on_a_stiff_bed_is_held_not_thrown():
+    # 20 kg: a 392 N squeeze on a 2 mm press; 0.05 kg pads would bounce off at 1 ms steps.
+    trial = lift_test(pinch(mass=20.0))
+    assert trial.success and trial.outcome == "held"
+    assert trial.lifted == pytest.approx(0.1, abs=0.003)
+
+
+def test_an_object_that_would_not_rest_in_its_pose_is_held_until_the_pads_touch():
+    # Tilted 30 degrees on its edge the cube would topple; the trial grasps it as planned.
+    tilt = trimesh.transformations.rotation_matrix(math.radians(30), [1, 0, 0])[:3, :3]
+    trial = lift_test(pinch(tilt @ np.eye(3), gravity=np.array([0.0, 0.0, -1.0])))
+    assert trial.details["touched_s"] is not None and trial.details["touched_s"] < 0.3
+    assert trial.outcome != "squeezed_out"
 
 
 def test_the_hand_moves_continuously_and_each_shake_starts_and_ends_at_rest():
@@ -232,3 +262,134 @@ def test_simulate_plan_runs_the_lift_with_its_settings(box_plan):
     assert math.isclose(trial.grip_force, 2 * result.ranked[0].quality.min_grip_force.value)
     with pytest.raises(ValueError, match="runs alone"):
         simulate_plan(result, 1, ("lift", "grip"))
+
+
+# --- the study: planners' orders, placements, the sweep's [lift] table, the benchmark ------
+
+
+def test_placements_merge_mirror_twins_and_orders_follow_each_metric(box_plan):
+    result, _ = box_plan
+    ranked = list(result.ranked)
+    ids = placements(ranked)
+    assert ids[0] == 0 and set(ids) == set(range(ids.max() + 1))
+    for i, c in enumerate(ranked):
+        for j, other in enumerate(ranked):
+            points = np.array([ct.point for ct in c.contacts])
+            theirs = np.array([ct.point for ct in other.contacts])
+            near = min(np.abs(points - theirs).max(), np.abs(points[::-1] - theirs).max())
+            parallel = abs(float(c.across @ other.across)) >= 0.999
+            assert (ids[i] == ids[j]) == (near <= SAME_PLACEMENT and parallel)
+    point = np.arange(len(ranked), dtype=float)[::-1].copy()  # a known point order
+    orders = planner_orders(ranked, point, ids, seed=3)
+    assert list(orders["ours"]) == list(range(len(ranked)))
+    assert list(orders["point"]) == list(range(len(ranked)))
+    area = [ranked[i].quality.epsilon_ciocarlie.value for i in orders["area"]]
+    assert area == sorted(area, reverse=True)
+    again = planner_orders(ranked, point, ids, seed=3)["random"]
+    assert list(again) == list(orders["random"])
+    assert sorted(orders["random"]) == list(range(len(ranked)))
+    others = {tuple(planner_orders(ranked, point, ids, seed=s)["random"]) for s in range(6)}
+    assert len(others) > 1  # the seed matters
+    ranks = placement_ranks(orders["random"], ids)
+    assert ranks.min() == 1 and all(np.ptp(ranks[ids == p]) == 0 for p in set(ids))
+
+
+def test_the_study_runs_each_placement_once_and_bisects_the_least_squeeze(box_plan):
+    result, _ = box_plan
+    study = LiftStudy(top=2, planners=("ours", "area", "random"))
+    rows = study_rows(result, study, seed=1)
+    assert len(rows) == len(result.ranked)
+    tried = [r for r in rows if r["lift_tried"]]
+    assert {r["placement"] for r in tried} == {
+        r["placement"] for r in rows if min(r["rank_ours"], r["rank_area"],
+                                             r["rank_random"]) <= 2}
+    assert all(r["rank_point"] is None and r["rank_antipodal"] is None for r in rows)
+    first = rows[0]
+    assert first["rank_ours"] == 1 and first["lift_success"] is True
+    # The box held by friction alone: the least squeeze carries m (g + a), the lift's
+    # acceleration on top of the weight the prediction is for (shakes add a little).
+    needed = (G + LiftSettings().lift_acceleration) / G
+    assert needed * 0.95 <= first["min_squeeze_multiple"] <= needed * 1.25
+    assert first["min_squeeze_trials"] == 6
+    assert all(r["min_squeeze_multiple"] is None for r in rows if r["placement"] != 0)
+
+
+def test_lift_study_settings_name_their_mistakes():
+    study = lift_study({"top": 3, "planners": ["ours", "random"], "grip_multiple": 1.5})
+    assert study.top == 3 and study.planners == ("ours", "random")
+    assert study.lift.grip_multiple == 1.5
+    with pytest.raises(ValueError, match=r"unknown lift setting\(s\) \['topp'\].*study"):
+        lift_study({"topp": 3})
+    with pytest.raises(ValueError, match="lift.planners"):
+        lift_study({"planners": ["ours", "dexnet"]})
+    with pytest.raises(ValueError, match="lift.squeeze_range"):
+        lift_study({"squeeze_range": [2.0, 1.0]})
+    with pytest.raises(ValueError, match="lift.top: must be an integer >= 1"):
+        lift_study({"top": 0})
+
+
+def test_wilson_interval_matches_the_textbook():
+    low, high = wilson_interval(8, 10)
+    assert (low, high) == pytest.approx((0.4902, 0.9433), abs=5e-5)
+    assert wilson_interval(0, 20)[0] == 0.0 and wilson_interval(20, 20)[1] == 1.0
+    assert all(math.isnan(v) for v in wilson_interval(0, 0))
+
+
+def test_the_benchmark_table_counts_first_placements_and_bootstraps_objects():
+    # Two objects: planner "ours" holds at rank 1 on both, "area" on one; twins share ranks.
+    table = {"point_id": ["a", "a", "a", "b", "b", "c"], "object": ["a", "a", "a", "b", "b", "c"],
+             "rank_ours": [1, 1, 2, 1, 2, None], "rank_area": [2, 2, 1, 2, 1, None],
+             "lift_tried": [True, True, True, True, True, False],
+             "lift_success": [True, True, False, True, True, None],
+             "lift_seconds": [0.2, 0.2, 0.1, 0.3, 0.3, None]}
+    rows = {r["planner"]: r for r in benchmark_rows(table, top=5, planners=("ours", "area"))}
+    ours, area = rows["ours"], rows["area"]
+    assert (ours["objects"], ours["trials"], ours["objects_total"]) == (2, 4, 3)
+    assert ours["top1_success"] == 1.0 and area["top1_success"] == 0.5
+    assert ours["top5_success"] == pytest.approx(0.75) == area["top5_success"]
+    assert ours["top1_of_all"] == pytest.approx(2 / 3) and ours["coverage"] == pytest.approx(2 / 3)
+    assert ours["top5_low"] <= ours["top5_success"] <= ours["top5_high"]
+    assert (ours["top1_low"], ours["top1_high"]) == wilson_interval(2, 2)
+    assert list(ours)[:10] == ["planner", "objects", "trials", "top1_success", "top1_low",
+                               "top1_high", "top5_success", "top5_low", "top5_high",
+                               "seconds_per_trial"]
+    table["lift_tried"][2] = False
+    with pytest.raises(ValueError, match="no trial"):
+        benchmark_rows(table, top=5, planners=("ours",))
+
+
+def test_a_sweep_with_a_lift_table_writes_the_study_rows(tmp_path):
+    trimesh.creation.box([0.05, 0.04, 0.07]).export(tmp_path / "box.stl")
+    plain = "objects = [\"box.stl\"]\n"
+    (tmp_path / "plain.toml").write_text(plain)
+    (tmp_path / "lift.toml").write_text(plain + "[lift]\ntop = 1\nplanners = [\"ours\", "
+                                        "\"polyhedral\"]\nmin_squeeze = false\n")
+    before = expand_points(load_config(tmp_path / "plain.toml"))[0]
+    lifted = expand_points(load_config(tmp_path / "lift.toml"))[0]
+    assert before.lift is None and lifted.lift is not None
+    assert before.point_id != lifted.point_id
+    assert main(["sweep", str(tmp_path / "lift.toml"), "--out", str(tmp_path / "run"),
+                 "--quiet"]) == 0
+    table = read_table(str(tmp_path / "run" / "results.csv"))
+    assert set(table["family"]) == {"softgrasp"}
+    best = [i for i, r in enumerate(table["rank_ours"]) if r == 1]
+    assert best and all(table["lift_success"][i] for i in best)
+    rows = benchmark_rows(table, top=1, planners=("ours", "polyhedral"))
+    assert [r["objects"] for r in rows] == [1, 1]
+    (tmp_path / "bad.toml").write_text(plain + "[lift]\nlift_hieght = 0.1\n")
+    with pytest.raises(ConfigError, match=r"bad.toml \[lift\].*lift_hieght"):
+        load_config(tmp_path / "bad.toml")
+
+
+def test_the_antipodal_baseline_is_executed_on_its_own_candidates(box_plan):
+    result, _ = box_plan
+    study = LiftStudy(top=2, planners=("ours", "antipodal"), min_squeeze=False,
+                      antipodal_samples=60, antipodal_approaches=4)
+    rows = study_rows(result, study, seed=0)
+    mine = [r for r in rows if r["family"] == "antipodal"]
+    assert mine and all(r["rank_ours"] is None and r["rank_antipodal"] >= 1 for r in mine)
+    assert sorted({r["rank_antipodal"] for r in mine if r["lift_tried"]}) == [1, 2]
+    first = next(r for r in mine if r["rank_antipodal"] == 1)
+    # Sampled across the box's faces, the best pair squeezes two opposite faces and holds.
+    assert first["lift_success"] is True
+    assert all(r["family"] == "softgrasp" for r in rows if r["rank_ours"] is not None)

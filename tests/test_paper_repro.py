@@ -38,6 +38,7 @@ AN_OUTPUT = {
     "en_check": "en_check.csv",
     "fem_pad_study": "fem_pad_study.csv",
     "pointcloud_robustness": "pointcloud_robustness.csv",
+    "lift_benchmark": "lift_benchmark.csv",
 }
 
 

@@ -1,12 +1,14 @@
 """The lift-and-shake execution test: does the object stay in the hand?
 
 A planned grasp is executed in MuJoCo as a robot would: the object rests on a table (a
-plane under its lowest point, normal against gravity); the gripper's two pads, Winkler
-beds of compliant point contacts (:mod:`softgrasp.simulate.bed`; no ``e_n`` and no contact
-point of the plan is read), start open at the planned pose and close at a limited speed
-under a force limit; the hand then lifts against gravity, holds, and shakes along and
-about each world axis. The test succeeds when the object's pose relative to the hand
-moved less than a tolerance from the end of the squeeze to the end of the shake.
+plane under its lowest point, normal against gravity; held in its planned pose until both
+pads touch it, since a mesh's given pose need not be one it would rest in); the gripper's
+two pads, Winkler beds of compliant point contacts (:mod:`softgrasp.simulate.bed`; no
+``e_n`` and no contact point of the plan is read), start open at the planned pose and
+close at a limited speed under a force limit; the hand then lifts against gravity, holds,
+and shakes along and about each of its axes. The test succeeds when the object's pose
+relative to the hand moved less than a tolerance from the end of the squeeze to the end
+of the shake.
 
 The hand
     A free body carrying both pads on their slide joints (coupled ``q1 = q2``, each
@@ -14,8 +16,10 @@ The hand
     pose follows the trajectory. The pads and hand are gravity-compensated (a robot arm
     carries them); the object is not. During the close each slide's damping is the
     squeeze force over ``closing_speed`` (so the free pads close at that speed and stop
-    on the object with the full force); from the step both pads touch it is the bed's
-    ``pad_damping``, so the squeeze settles on the bed's springs within the close.
+    on the object with the full force); from the step both pads touch it is the pads'
+    own damping, so the squeeze settles on the bed's springs within the close. Pad mass and
+    damping follow the bed's stiffness (:func:`pad_dynamics`), so a heavy object's stiff
+    bed does not throw its pads off at the time step.
 
 Trajectory (all in :class:`LiftSettings`)
     close for ``close_time``; lift by ``lift_height`` with a constant acceleration
@@ -190,7 +194,9 @@ class LiftTrial:
         The object stayed within the tolerance of its pose in the hand to the end.
     outcome : str
         ``"held"``, ``"slipped"`` (the relative motion passed the tolerance),
-        ``"squeezed_out"`` (a pad touched nothing once closed) or ``"unstable"``.
+        ``"squeezed_out"`` (a pad touched nothing once closed) or ``"unstable"``; a study
+        records ``"no_squeeze"`` for a grasp it could not squeeze by its rule
+        (:mod:`softgrasp.simulate.lift_study`).
     phase : str or None
         The phase the trial failed in (one of :data:`LIFT_PHASES`).
     grip_force : float
@@ -297,6 +303,7 @@ def _lift_xml(scene: BedScene, sim: SimSettings, s: LiftSettings, hand: np.ndarr
       <geom name="hull" type="mesh" mesh="hull" rgba="0.2 0.6 0.9 0.5"/>
       {''.join(planes)}
     </body>
+    <body name="rest" pos="{_fmt(com)}"/>
     <body name="hand_target" mocap="true" pos="{_fmt(hand)}"/>
     <body name="hand" pos="{_fmt(hand)}" gravcomp="1">
       <freejoint name="hand"/>
@@ -309,6 +316,7 @@ def _lift_xml(scene: BedScene, sim: SimSettings, s: LiftSettings, hand: np.ndarr
   <equality>
     <joint joint1="slide1" joint2="slide2" polycoef="0 1 0 0 0" solref="0.002 1"/>
     <weld body1="hand_target" body2="hand" solref="0.005 1"/>
+    <weld name="rest" body1="rest" body2="object" solref="0.005 1"/>
   </equality>
   <actuator><motor name="grip1" joint="slide1"/><motor name="grip2" joint="slide2"/></actuator>
 </mujoco>"""
@@ -321,10 +329,30 @@ def _tangents(up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return x, np.cross(up, x)
 
 
+STABLE_STEP = 0.5  # omega * timestep of a pad on its bed: the explicit step stays stable
+
+
+def pad_dynamics(sim: SimSettings, spring: float) -> SimSettings:
+    """The pads' mass and slide damping for a bed of ``spring`` N/m (the squeeze over the
+    press depth): heavy enough that a pad bouncing on it stays stable at the time step
+    (``omega dt <= STABLE_STEP``; a 400 N squeeze on 2 mm needs 0.9 kg at 1 ms), damped at
+    half the critical ratio so the squeeze settles within the close. The pads ride with the
+    hand, so their mass only loads the object along the closing line in a shake (a few
+    newtons against the squeeze)."""
+    mass = max(sim.pad_mass, spring * (sim.timestep / STABLE_STEP) ** 2)
+    damping = max(sim.pad_damping, math.sqrt(spring * mass))
+    return replace(sim, pad_mass=mass, pad_damping=damping)
+
+
 def _squeeze_force(grasp: PlannedGrasp, settings: LiftSettings,
                    grip_force: float | None) -> float:
     force = grip_force if grip_force is not None else settings.grip_force
     if force is None:
+        if not (math.isfinite(grasp.min_grip_force) and grasp.min_grip_force > 0):
+            raise ValueError(f"grip_force: the plan's min_grip_force is "
+                             f"{grasp.min_grip_force!r} N (by its model no squeeze holds the "
+                             f"weight), so no multiple of it is a squeeze; give a fixed "
+                             f"grip_force (--grip-force)")
         force = settings.grip_multiple * grasp.min_grip_force
     if not (math.isfinite(force) and force > 0):
         raise ValueError(f"grip_force: the squeeze must be a positive force, got {force!r} N "
@@ -340,7 +368,7 @@ class _Run:
         self.settings = s = settings
         self.force = force
         bed = s.bed
-        self.sim = bed.sim
+        self.sim = pad_dynamics(bed.sim, force / grasp.press_depth)
         beds = lay_beds(grasp, bed)
         self.scene = scene = _scene(grasp, beds, force, bed)
         self.up = -np.asarray(scene.gravity, dtype=float)
@@ -362,6 +390,7 @@ class _Run:
         tune_bed_contacts(self.model, scene, self.sim)
         m = self.model
         self.object_id = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "object")
+        self.rest = mj.mj_name2id(m, mj.mjtObj.mjOBJ_EQUALITY, "rest")
         self.hand_id = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "hand")
         self.pad_ids = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, f"pad{i}") for i in (1, 2)]
         joints = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, f"slide{i}") for i in (1, 2)]
@@ -389,12 +418,15 @@ class _Run:
             d.mocap_pos[0] = self.hand + offset
             d.mocap_quat[0] = quaternion
             if self.touched is None and self.pad_contacts().all():
-                # Both pads on the object: the speed limit's damping ends, and the squeeze
-                # settles on the bed springs before the reference pose is taken.
+                # Both pads on the object: the speed limit's damping ends, the object is
+                # let go from its rest, and the squeeze settles on the bed springs before
+                # the reference pose is taken.
                 m.dof_damping[self.dofs] = self.sim.pad_damping
+                d.eq_active[self.rest] = 0
                 self.touched = float(d.time)
             if phase >= 1 and reference is None:
                 m.dof_damping[self.dofs] = self.sim.pad_damping
+                d.eq_active[self.rest] = 0
                 if not self.pad_contacts().all():
                     return "squeezed_out", LIFT_PHASES[0], ""
                 reference = self.relative_pose()

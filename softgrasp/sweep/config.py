@@ -21,6 +21,15 @@ list) of parameter values::
     "gripper.pad_width" = 22
     "gripper.pad_height" = 38
 
+    [lift]                        # optional: execute the grasps (lift-and-shake, MuJoCo)
+    grip_multiple = 2.0           # SI units; keys of softgrasp.simulate.lift_study.LiftStudy
+    top = 5                       # and softgrasp.simulate.lift.LiftSettings
+
+With a ``[lift]`` table every point also runs the lift-and-shake study of
+:mod:`softgrasp.simulate.lift_study` (the optional extra ``sim``): its rows are the ``ok``
+candidates of every compared planner with their ranks and trials, in place of the plan's
+candidates.
+
 Relative paths and globs are resolved against the config file's folder first, then the
 current folder; ``pkg:NAME/rest`` resolves ``rest`` inside the installed package ``NAME``
 (``"pkg:pybullet_data/random_urdfs/*/*.obj"``). Parameter names are listed in
@@ -76,7 +85,7 @@ __all__ = [
 ]
 
 TOP_LEVEL_KEYS = ("objects", "units", "seed", "gripper", "candidates", "fixed", "grid",
-                  "points", "name", "description")
+                  "points", "name", "description", "lift")
 
 
 @dataclass(frozen=True)
@@ -98,6 +107,8 @@ class PointTask:
         default applies.
     candidates : str
         ``"all"`` or ``"ok"``.
+    lift : dict or None
+        The config's ``[lift]`` table (validated), or None: no execution study.
     """
 
     point_id: str
@@ -107,6 +118,7 @@ class PointTask:
     seed: int
     values: dict
     candidates: str = "all"
+    lift: dict | None = None
 
 
 @dataclass(frozen=True)
@@ -130,6 +142,9 @@ class SweepConfig:
         Every parameter's value before ``fixed`` / ``grid`` / ``points`` apply (the
         defaults, and the base gripper), config units.
     candidates : str
+    lift : dict or None
+        The ``[lift]`` table (validated by
+        :func:`softgrasp.simulate.lift_study.lift_study`), or None.
     data : dict
         The TOML as parsed (for the manifest).
     text : str
@@ -145,6 +160,7 @@ class SweepConfig:
     points: tuple
     base: dict
     candidates: str = "all"
+    lift: dict | None = None
     data: dict = field(default_factory=dict, repr=False)
     text: str = field(default="", repr=False)
 
@@ -236,12 +252,29 @@ def parse_config(data: dict, base_dir: str = ".", source: str = "<config>",
         raise ConfigError(f"{source}: 'object.faces' cannot be set for {fixed_meshes[0]!r} "
                           "(a fixed mesh)")
     config = SweepConfig(source, objects, units, seed, fixed, grid, tuple(points), base,
-                         candidates, data, text)
+                         candidates, _lift_table(data, source), data, text)
     # Build every point's stage inputs once, so an inconsistent combination (a press
     # depth beyond the pad thickness, say) is reported before anything runs.
     for values, own in _combinations(config):
         _check_combination(values, own, scale, source)
     return config
+
+
+def _lift_table(data: dict, source: str) -> dict | None:
+    if "lift" not in data:
+        return None
+    table = data["lift"]
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: 'lift' must be a table ([lift]), got {table!r}")
+    from ..simulate.lift_study import lift_study
+
+    try:
+        lift_study(table, f"{source} [lift]")
+    except ValueError as exc:
+        message = str(exc)
+        raise ConfigError(message if message.startswith(source) else
+                          f"{source} [lift]: {message}") from None
+    return dict(table)
 
 
 def _parameter(name, where: str) -> Parameter:
@@ -373,10 +406,15 @@ def _check_combination(values: dict, own: dict, scale: float, source: str) -> No
         raise ConfigError(f"{source}: {which} is not valid: {exc}") from None
 
 
-def point_key(spec: ObjectSpec, units: str, seed: int, values: dict) -> str:
-    """A short hash of everything a point's result depends on."""
-    canonical = json.dumps({"object": [spec.name, spec.digest], "units": units, "seed": seed,
-                            "values": values}, sort_keys=True, allow_nan=False)
+def point_key(spec: ObjectSpec, units: str, seed: int, values: dict,
+              lift: dict | None = None) -> str:
+    """A short hash of everything a point's result depends on (a sweep without ``[lift]``
+    keeps the keys it always had)."""
+    inputs = {"object": [spec.name, spec.digest], "units": units, "seed": seed,
+              "values": values}
+    if lift is not None:
+        inputs["lift"] = lift
+    canonical = json.dumps(inputs, sort_keys=True, allow_nan=False)
     return hashlib.sha256(canonical.encode()).hexdigest()[:20]
 
 
@@ -387,7 +425,7 @@ def expand_points(config: SweepConfig) -> list:
     combos = [values for values, _ in _combinations(config)]
     for spec in config.objects:
         for values in combos:
-            key = point_key(spec, config.units, config.seed, values)
+            key = point_key(spec, config.units, config.seed, values, config.lift)
             tasks.append(PointTask(key, len(tasks), spec, config.units, config.seed, values,
-                                   config.candidates))
+                                   config.candidates, config.lift))
     return tasks

@@ -38,7 +38,7 @@ from ..surface import MeshSurface, Surface, load_mesh, load_surface
 from ..units import unit_scale
 from .config import PointTask, stage_inputs
 
-__all__ = ["candidate_row", "load_object", "run_point", "stage_inputs"]
+__all__ = ["candidate_row", "load_object", "object_seed", "run_point", "stage_inputs"]
 
 _CACHE_SIZE = 4
 _segmentations: OrderedDict = OrderedDict()
@@ -133,20 +133,38 @@ def _run_point(task: PointTask, start: float) -> dict:
     k = 1.0 / scale
     used = dict(task.values)
     used["decomposition.threshold"] = float(f"{segmentation.threshold * k * k:.12g}")
-    chosen = [c for c in result.candidates if task.candidates == "all" or c.status == "ok"]
-    rows = [candidate_row(c, scale) for c in chosen]
-    columns = list(rows[0]) if rows else []
+    if task.lift is not None:
+        rows = _lift_rows(task, result, scale)
+    else:
+        chosen = [c for c in result.candidates if task.candidates == "all" or c.status == "ok"]
+        rows = [candidate_row(c, scale) for c in chosen]
+    columns = list(dict.fromkeys(c for row in rows for c in row))
     return {
         "point_id": task.point_id,
         "outcome": "done",
         "seconds": time.perf_counter() - start,
         "values": used,
         "columns": columns,
-        "rows": [[row[c] for c in columns] for row in rows],
+        "rows": [[row.get(c) for c in columns] for row in rows],
         "message": result.message,
         "counts": result.counts(),
         "summary": _summary(segmentation, result, k),
     }
+
+
+def object_seed(task: PointTask) -> int:
+    """A seed of the sweep's seed and the object's digest (its random choices differ per
+    object and repeat per run)."""
+    entropy = [task.seed, int(task.object.digest.encode().hex()[:15], 16)]
+    return int(np.random.SeedSequence(entropy).generate_state(1)[0])
+
+
+def _lift_rows(task: PointTask, result: PlanResult, scale: float) -> list:
+    """The lift-and-shake study's rows (:func:`softgrasp.simulate.lift_study.study_rows`)."""
+    from ..simulate.lift_study import lift_study, study_rows
+
+    study = lift_study(task.lift, "[lift]")
+    return study_rows(result, study, object_seed(task), scale, candidate_row)
 
 
 def _summary(segmentation: Segmentation, result: PlanResult, k: float) -> dict:
