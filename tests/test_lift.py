@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -24,6 +25,8 @@ from softgrasp.plan_json import plan_to_dict  # noqa: E402
 from softgrasp.planner import PlanSettings, plan  # noqa: E402
 from softgrasp.quality import Contact  # noqa: E402
 from softgrasp.simulate import GraspScene, PadSpec, simulate_plan  # noqa: E402
+from softgrasp.simulate.bed_check import _scene as bed_scene_for  # noqa: E402
+from softgrasp.simulate.bed_check import lay_beds  # noqa: E402
 from softgrasp.simulate.lift import (  # noqa: E402
     LIFT_PHASES,
     LiftSettings,
@@ -41,7 +44,11 @@ from softgrasp.simulate.lift_study import (  # noqa: E402
     planner_orders,
     study_rows,
 )
-from softgrasp.simulate.lift_table import benchmark_rows, wilson_interval  # noqa: E402
+from softgrasp.simulate.lift_table import (  # noqa: E402
+    benchmark_rows,
+    min_squeeze_correlation,
+    wilson_interval,
+)
 from softgrasp.simulate.rebuild import PlannedGrasp  # noqa: E402
 from softgrasp.surface import load_surface  # noqa: E402
 from softgrasp.sweep import load_config  # noqa: E402
@@ -393,3 +400,23 @@ def test_the_antipodal_baseline_is_executed_on_its_own_candidates(box_plan):
     # Sampled across the box's faces, the best pair squeezes two opposite faces and holds.
     assert first["lift_success"] is True
     assert all(r["family"] == "softgrasp" for r in rows if r["rank_ours"] is not None)
+
+
+def test_the_least_squeeze_correlation_counts_each_object_once():
+    table = {"point_id": ["a", "a", "b", "c", "d", "e", "e"],
+             "min_squeeze_multiple": [1.5, 1.5, 1.6, math.inf, math.nan, 1.7, None],
+             "min_grip_force": [1.0, 1.0, 2.0, 3.0, 4.0, 5.0, 5.0]}
+    found = min_squeeze_correlation(table)
+    assert (found["objects"], found["held_in_range"], found["never_held"]) == (4, 3, 1)
+    assert found["median_ratio"] == pytest.approx(1.6)
+    assert found["spearman_rho"] == pytest.approx(1.0)
+
+
+def test_a_bed_that_cannot_be_laid_is_a_named_error_not_a_division_by_zero():
+    grasp = pinch()
+    settings = LiftSettings().bed
+    beds = lay_beds(grasp, settings)
+    # Pressed no deeper than the nearest node's gap: no node carries load.
+    shallow = replace(grasp, press_depth=float(min(b.gaps.min() for b in beds)))
+    with pytest.raises(ValueError, match=r"pad 1: no node of its bed \(64 nodes\) is pressed"):
+        bed_scene_for(shallow, beds, 1.0, settings)

@@ -95,7 +95,15 @@ def _scene(grasp: PlannedGrasp, beds: tuple, force: float, settings: BedSettings
     at ``force`` N (at least a thousandth of a newton: a zero grip is a grip test's end)."""
     depth = grasp.press_depth
     force = max(force, 1e-3)
-    stiffness = tuple(force / bed.load_per_stiffness(depth) for bed in beds)
+    loads = [bed.load_per_stiffness(depth) for bed in beds]
+    for i, load in enumerate(loads, start=1):
+        if not load > 0:
+            gaps = np.asarray(beds[i - 1].gaps, dtype=float)
+            raise ValueError(f"{grasp.source}, candidate rank {grasp.rank}, pad {i}: no node of "
+                             f"its bed ({len(gaps)} nodes) is pressed at the planned depth "
+                             f"{depth * 1e3:.3g} mm (the nearest is {gaps.min() * 1e3:.3g} mm "
+                             f"away): the pad touches the mesh only between the bed's nodes")
+    stiffness = tuple(force / load for load in loads)
     return bed_scene(grasp.scene, beds, stiffness, depth, settings, force)
 
 

@@ -28,7 +28,8 @@ directions are parallel (a mirror twin with the approach reversed is the same tr
 The squeeze of every trial follows the lift settings (``grip_multiple`` times the grasp's
 own soft-contact ``min_grip_force``, or a fixed ``grip_force``), the same rule for every
 planner; a grasp whose ``min_grip_force`` is not a positive number (its own model holds
-the weight with no squeeze) fails without a simulation (outcome ``"no_squeeze"``). With
+the weight with no squeeze) fails without a simulation (outcome ``"no_squeeze"``), and so
+does one whose pads' beds cannot be laid (``"not_simulated"``, the reason kept). With
 ``min_squeeze`` the first ``ours`` placement is also bisected for the least
 multiple of its ``min_grip_force`` that holds: the simulated counterpart of the prediction.
 
@@ -196,7 +197,10 @@ class _Trials:
 
     def grasp(self, candidate: Candidate):
         r = self.result
-        return grasp_from_candidate(candidate, r.surface, r.gripper, r.object, r.settings)
+        # "probe": pads at the planned contact's plane, as simulate --test lift places them
+        # (the mesh pieces' hull can bridge a concavity and set a pad off the surface).
+        return grasp_from_candidate(candidate, r.surface, r.gripper, r.object, r.settings,
+                                    pieces="probe")
 
     def run(self, key, candidate: Candidate) -> LiftTrial:
         if key not in self.done:
@@ -210,7 +214,12 @@ class _Trials:
                                   {"why": "the plan's min_grip_force is not a positive "
                                           "number"})
             else:
-                trial = lift_test(grasp, self.study.lift)
+                try:
+                    trial = lift_test(grasp, self.study.lift)
+                except ValueError as exc:  # a bed that cannot be built: a failure, said why
+                    trial = LiftTrial(False, "not_simulated", None, math.nan,
+                                      grasp.min_grip_force, math.nan, math.nan, 0.0, 0.0, 0.0,
+                                      {"why": str(exc)})
             self.seconds += trial.seconds
             self.done[key] = trial
         return self.done[key]

@@ -120,8 +120,14 @@ def min_squeeze_correlation(table: dict) -> dict:
     range: Spearman's rho between the predicted force and the simulated least squeeze
     (``min_squeeze_multiple`` times the prediction, N), with the median ratio of the two.
     """
-    multiple = np.asarray(table["min_squeeze_multiple"], dtype=float)
-    predicted = np.asarray(table["min_grip_force"], dtype=float)
+    first = {}
+    for i, point in enumerate(table["point_id"]):  # the placement's twins: once per object
+        value = table["min_squeeze_multiple"][i]
+        if value is not None and not (isinstance(value, float) and math.isnan(value)):
+            first.setdefault(point, i)
+    rows = sorted(first.values())
+    multiple = np.asarray([table["min_squeeze_multiple"][i] for i in rows], dtype=float)
+    predicted = np.asarray([table["min_grip_force"][i] for i in rows], dtype=float)
     chosen = np.isfinite(multiple) & np.isfinite(predicted)
     held = chosen & (multiple < np.inf)
     simulated = multiple[held] * predicted[held]
