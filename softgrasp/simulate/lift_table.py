@@ -120,7 +120,7 @@ def min_squeeze_correlation(table: dict) -> dict:
     range: Spearman's rho between the predicted force and the simulated least squeeze
     (``min_squeeze_multiple`` times the prediction, N), with the median ratio of the two.
     """
-    first = {}
+    first: dict = {}
     for i, point in enumerate(table["point_id"]):  # the placement's twins: once per object
         value = table["min_squeeze_multiple"][i]
         if value is not None and not (isinstance(value, float) and math.isnan(value)):
