@@ -12,8 +12,9 @@ random ok candidate), antipodal (sampled antipodal pairs ranked by the point eps
 
 Writes into --out: PREFIX.csv (one row per planner: the contract columns planner, objects,
 trials, top1_success, top1_low, top1_high, top5_success, top5_low, top5_high,
-seconds_per_trial, then objects_total, top1_of_all, coverage), PREFIX.png, and
-PREFIX_details.csv (outcomes by planner and phase, the least squeeze's rank correlation).
+seconds_per_trial, then objects_total, top1_of_all, coverage), PREFIX.png,
+PREFIX_details.csv (outcomes by planner and phase, paired McNemar tests against ours, the
+least squeeze's rank correlation) and PREFIX_trials.csv (every executed placement's row).
 The sweeps go to OUT/sweeps/PREFIX/{builtin,random}/ (resumable).
 
 Run from the repository root:
@@ -49,13 +50,15 @@ PREFIX = args.prefix or ("lift_benchmark_fixed" if args.grip_force else "lift_be
 TABLE = os.path.join(args.out, f"{PREFIX}.csv")
 FIGURE = os.path.join(args.out, f"{PREFIX}.png")
 DETAILS = os.path.join(args.out, f"{PREFIX}_details.csv")
+TRIALS = os.path.join(args.out, f"{PREFIX}_trials.csv")
 SWEEP = args.sweep or os.path.join(args.out, "sweeps", PREFIX)
 
 from softgrasp.outputs import check_outputs
 
 os.makedirs(args.out, exist_ok=True)
 try:
-    check_outputs([(TABLE, (".csv",)), (FIGURE, (".png",)), (DETAILS, (".csv",))], args.force)
+    check_outputs([(TABLE, (".csv",)), (FIGURE, (".png",)), (DETAILS, (".csv",)),
+                   (TRIALS, (".csv",))], args.force)
 except ValueError as error:
     parser.error(str(error))
 
@@ -68,6 +71,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from scipy import stats
 
 from softgrasp.outputs import atomic_output, atomic_write
 from softgrasp.simulate.lift_study import PLANNERS
@@ -107,6 +111,27 @@ table = {c: list(tables["builtin"].get(c, [None] * len(tables["builtin"]["point_
          for c in columns}
 studied = len(tables["builtin_points"]["point_id"]) + len(tables["random_points"]["point_id"])
 
+# The executed rows alone, with what the analysis reads: the sweeps' results.csv (every ok
+# candidate of every planner, ~80 MB) stay in the sweep folders, not in figures/.
+KEPT = ("point_id", "object", "family", "index", "surface", "placement", "epsilon",
+        "epsilon_ciocarlie", "epsilon_fc", "point_epsilon", "min_grip_force",
+        "contacts.0.en", "contacts.1.en", "contacts.0.en_ciocarlie", "contacts.1.en_ciocarlie",
+        "contacts.0.area", "contacts.1.area", *(f"rank_{p}" for p in PLANNERS),
+        "lift_tried", "lift_success", "lift_outcome", "lift_phase", "lift_grip_force",
+        "lift_max_translation", "lift_max_rotation", "lift_lifted", "lift_seconds",
+        "min_squeeze_multiple", "min_squeeze_trials")
+
+
+def write_trials(fh):
+    writer = csv.writer(fh)
+    writer.writerow(KEPT)
+    for i in range(len(table["point_id"])):
+        if table["lift_tried"][i] in (True, "True", "true"):
+            writer.writerow(["" if table[c][i] is None else table[c][i] for c in KEPT])
+
+
+atomic_write(TRIALS, write_trials)
+
 # --- 2. The benchmark table: top-1 and top-5 success per planner -----------------------------
 rows = benchmark_rows(table, top=5, planners=PLANNERS)
 for r in rows:  # objects without any ok grasp of any planner count in objects_total too
@@ -145,11 +170,36 @@ for planner in PLANNERS:
 firsts = {p: {k: v[0][1] for k, v in planner_trials(table, p, 1).items()} for p in PLANNERS}
 losses = {p: sorted(k for k in firsts["ours"] if not firsts["ours"][k] and firsts[p].get(k))
           for p in PLANNERS if p != "ours"}
+# Paired on the objects both planners grasped: exact McNemar test on the discordant ones.
+paired = {}
+for p in PLANNERS:
+    if p == "ours":
+        continue
+    both = [k for k in firsts["ours"] if k in firsts[p]]
+    lost = sum(1 for k in both if not firsts["ours"][k] and firsts[p][k])
+    won = sum(1 for k in both if firsts["ours"][k] and not firsts[p][k])
+    p_value = stats.binomtest(lost, lost + won).pvalue if lost + won else 1.0
+    paired[p] = (len(both), won, lost, p_value)
+    print(f"ours vs {p} on {len(both)} shared objects: ours held where it failed {won}, "
+          f"failed where it held {lost} (exact McNemar p = {p_value:.3g})")
 object_of = dict(zip(table["point_id"], table["object"], strict=True))
 for p, lost in losses.items():
     names = [os.path.basename(str(object_of[k])) for k in lost]
     print(f"ours failed where {p} held ({len(lost)}): {', '.join(names[:12])}"
           + (" ..." if len(names) > 12 else ""))
+by_surface = {}  # the first placement's success by the kind of surface it grasps
+for planner in ("ours", "area", "antipodal"):
+    counts: dict = collections.defaultdict(lambda: [0, 0])
+    counted = set()
+    rank = table[f"rank_{planner}"]
+    for i in range(len(rank)):
+        if rank[i] == 1 and table["point_id"][i] not in counted:
+            counted.add(table["point_id"][i])
+            counts[table["surface"][i]][0] += table["lift_success"][i] in (True, "True")
+            counts[table["surface"][i]][1] += 1
+    by_surface[planner] = dict(counts)
+    print(f"{planner}: first placements held by surface: " + ", ".join(
+        f"{k} {h}/{n}" for k, (h, n) in sorted(counts.items())))
 correlation = min_squeeze_correlation(table)
 print(f"least squeeze of ours' first placement on {correlation['objects']} objects: held within "
       f"0.25-8x on {correlation['held_in_range']} (never {correlation['never_held']}); "
@@ -166,6 +216,14 @@ def write_details(fh):
             writer.writerow([f"first placement: {key}", planner, n])
     for planner, lost in losses.items():
         writer.writerow(["ours failed, this planner held", planner, len(lost)])
+    for planner, (n, won, _lost, p_value) in paired.items():
+        writer.writerow(["paired objects (ours and this planner)", planner, n])
+        writer.writerow(["ours held, this planner failed", planner, won])
+        writer.writerow(["exact McNemar p (ours vs this planner)", planner, f"{p_value:.4g}"])
+    for planner, counts in by_surface.items():
+        for surface, (held, n) in sorted(counts.items()):
+            writer.writerow([f"first placement on {surface}: held / tried", planner,
+                             f"{held}/{n}"])
     for key, value in correlation.items():
         writer.writerow([f"least squeeze: {key}", "ours", value])
 
@@ -199,4 +257,4 @@ axes[1].set(xlabel="predicted min_grip_force, N", ylabel="simulated least squeez
 fig.tight_layout()
 with atomic_output(FIGURE) as tmp:
     fig.savefig(tmp, dpi=130)
-print(f"wrote {TABLE}, {DETAILS} and {FIGURE}")
+print(f"wrote {TABLE}, {DETAILS}, {TRIALS} and {FIGURE}")
