@@ -19,6 +19,17 @@ def positive_finite_float(name: str, value: Any) -> float:
     return number
 
 
+def nonnegative_finite_float(name: str, value: Any) -> float:
+    """``value`` as a float ``>= 0``, or ValueError naming ``name`` and the value."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}") from None
+    if not (math.isfinite(number) and number >= 0.0):
+        raise ValueError(f"{name}: must be a finite number >= 0, got {value!r}")
+    return number
+
+
 def finite_point(name: str, value: Any, error: type[Exception] = ValueError,
                  expected: str = "three finite numbers") -> np.ndarray:
     """``value`` as a (3,) float array, or ``error`` naming ``name`` and the value."""

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-from .._validation import positive_finite_float
+from .._validation import nonnegative_finite_float, positive_finite_float
 from ..gripper import Gripper
 from ..postures import ANTIPODAL, Posture
 from ..quality import point_contact_epsilon
@@ -257,12 +257,7 @@ def _references(points: np.ndarray, closing: np.ndarray, first_edges: np.ndarray
 def _validated_pairs_input(mesh, mu, max_opening, samples, seed) -> tuple:
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise ValueError(f"mesh: must be a trimesh.Trimesh with faces, got {mesh!r:.80}")
-    try:
-        mu = float(mu)
-    except (TypeError, ValueError):
-        raise ValueError(f"mu: must be a finite number >= 0, got {mu!r}") from None
-    if not (np.isfinite(mu) and mu >= 0.0):
-        raise ValueError(f"mu: must be a finite number >= 0, got {mu!r}")
+    mu = nonnegative_finite_float("mu", mu)
     max_opening = positive_finite_float("max_opening", max_opening)
     for name, value, low in (("samples", samples, 1), ("seed", seed, 0)):
         if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < low:

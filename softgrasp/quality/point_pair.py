@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import positive_finite_float
+from .._validation import nonnegative_finite_float, positive_finite_float
 from .._vectors import cross3
 from .contact import tangent_frame
 from .polyhedral import inscribed_hull
@@ -112,12 +112,7 @@ def _validated(points, normals, mu, center_of_mass, torque_scale,
     if np.any(lengths < 1e-12):
         bad = int(np.argmin(lengths))
         raise ValueError(f"normals: row {bad} is a zero vector, got {normals[bad].tolist()}")
-    try:
-        mu = float(mu)
-    except (TypeError, ValueError):
-        raise ValueError(f"mu: must be a finite number >= 0, got {mu!r}") from None
-    if not (np.isfinite(mu) and mu >= 0.0):
-        raise ValueError(f"mu: must be a finite number >= 0, got {mu!r}")
+    mu = nonnegative_finite_float("mu", mu)
     center = _array(center_of_mass, "center_of_mass", (3,))
     scale = positive_finite_float("torque_scale", torque_scale)
     if isinstance(edges, bool) or not isinstance(edges, int | np.integer) or edges < 3:

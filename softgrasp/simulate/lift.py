@@ -48,7 +48,14 @@ from typing import Any
 
 import numpy as np
 
-from .bed import BedScene, BedSettings, bed_option, bed_parts, tune_bed_contacts
+from .bed import (
+    BedScene,
+    BedSettings,
+    _frame_with_z,
+    bed_option,
+    bed_parts,
+    tune_bed_contacts,
+)
 from .bed_check import _scene, lay_beds
 from .rebuild import PlannedGrasp
 from .scene import STANDARD_GRAVITY, SimSettings, _fmt, _quat, import_mujoco
@@ -280,7 +287,7 @@ def _lift_xml(scene: BedScene, sim: SimSettings, s: LiftSettings, hand: np.ndarr
     inertia = np.asarray(scene.inertia, dtype=float)
     full = [inertia[0, 0], inertia[1, 1], inertia[2, 2], inertia[0, 1], inertia[0, 2],
             inertia[1, 2]]
-    table_frame = np.column_stack([*_tangents(up), up])
+    table_frame = _frame_with_z(up)
     mu_t = f"{s.table_friction:.12g}"
     pairs.append(f'<pair geom1="hull" geom2="table" condim="3" friction="{mu_t} {mu_t} 0 0 0"'
                  f' solref="0.005 1"/>')
@@ -320,13 +327,6 @@ def _lift_xml(scene: BedScene, sim: SimSettings, s: LiftSettings, hand: np.ndarr
   </equality>
   <actuator><motor name="grip1" joint="slide1"/><motor name="grip2" joint="slide2"/></actuator>
 </mujoco>"""
-
-
-def _tangents(up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    helper = np.array([1.0, 0.0, 0.0]) if abs(up[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, up)
-    x /= np.linalg.norm(x)
-    return x, np.cross(up, x)
 
 
 STABLE_STEP = 0.5  # omega * timestep of a pad on its bed: the explicit step stays stable
@@ -418,15 +418,12 @@ class _Run:
             d.mocap_pos[0] = self.hand + offset
             d.mocap_quat[0] = quaternion
             if self.touched is None and self.pad_contacts().all():
-                # Both pads on the object: the speed limit's damping ends, the object is
-                # let go from its rest, and the squeeze settles on the bed springs before
+                # Both pads on the object: the squeeze settles on the bed springs before
                 # the reference pose is taken.
-                m.dof_damping[self.dofs] = self.sim.pad_damping
-                d.eq_active[self.rest] = 0
+                self.release()
                 self.touched = float(d.time)
             if phase >= 1 and reference is None:
-                m.dof_damping[self.dofs] = self.sim.pad_damping
-                d.eq_active[self.rest] = 0
+                self.release()
                 if not self.pad_contacts().all():
                     return "squeezed_out", LIFT_PHASES[0], ""
                 reference = self.relative_pose()
@@ -437,6 +434,12 @@ class _Run:
             if reference is not None and self.moved_past(reference):
                 return "slipped", LIFT_PHASES[phase], ""
         return "held", None, ""
+
+    def release(self) -> None:
+        """End the close's speed limit (the pads' own damping) and let the object go from
+        its rest pose."""
+        self.model.dof_damping[self.dofs] = self.sim.pad_damping
+        self.data.eq_active[self.rest] = 0
 
     def moved_past(self, reference: tuple) -> bool:
         """Whether the object moved in the hand past the tolerance since ``reference``

@@ -116,17 +116,16 @@ def lift_study(data: dict | None = None, source: str = "[lift]") -> LiftStudy:
     """:class:`LiftStudy` from a ``[lift]`` table: the study's keys, the rest the trial's
     (:func:`~softgrasp.simulate.lift.lift_settings`; an unknown key is named)."""
     data = dict(data or {})
+    trial_keys = sorted(f.name for f in fields(LiftSettings))
+    unknown = sorted(set(data) - set(trial_keys) - set(_STUDY_KEYS))
+    if unknown:
+        raise ValueError(f"{source}: unknown lift setting(s) {unknown}; known: the trial's "
+                         f"{trial_keys} and the study's {list(_STUDY_KEYS)}")
     own = {k: data.pop(k) for k in _STUDY_KEYS if k in data}
     for key in ("planners", "squeeze_range"):
         if isinstance(own.get(key), list):
             own[key] = tuple(own[key])
-    try:
-        trial = lift_settings(data, source)
-    except ValueError as exc:
-        if "unknown lift setting" in str(exc):
-            raise ValueError(f"{exc}; or one of the study's {list(_STUDY_KEYS)}") from None
-        raise
-    return LiftStudy(trial, **own)
+    return LiftStudy(lift_settings(data, source), **own)
 
 
 def placements(candidates: list) -> np.ndarray:

@@ -70,8 +70,7 @@ def _with_noise(surface: Surface, noise_m: float, task: PointTask) -> Surface:
                          "cloud (add the noise to the cloud's file instead)")
     import trimesh
 
-    entropy = [task.seed, int(task.object.digest.encode().hex()[:15], 16)]
-    rng = np.random.default_rng(np.random.SeedSequence(entropy))
+    rng = np.random.default_rng(_object_entropy(task))
     mesh = surface.mesh
     vertices = mesh.vertices + rng.normal(0.0, noise_m, size=mesh.vertices.shape)
     noisy = trimesh.Trimesh(vertices, mesh.faces, process=False, validate=False)
@@ -152,11 +151,16 @@ def _run_point(task: PointTask, start: float) -> dict:
     }
 
 
+def _object_entropy(task: PointTask) -> np.random.SeedSequence:
+    """The sweep's seed and the object's digest: random choices differ per object and
+    repeat per run."""
+    return np.random.SeedSequence([task.seed, int(task.object.digest.encode().hex()[:15], 16)])
+
+
 def object_seed(task: PointTask) -> int:
-    """A seed of the sweep's seed and the object's digest (its random choices differ per
-    object and repeat per run)."""
-    entropy = [task.seed, int(task.object.digest.encode().hex()[:15], 16)]
-    return int(np.random.SeedSequence(entropy).generate_state(1)[0])
+    """An integer seed of :func:`_object_entropy` (the lift study's random planner and
+    antipodal sampling)."""
+    return int(_object_entropy(task).generate_state(1)[0])
 
 
 def _lift_rows(task: PointTask, result: PlanResult, scale: float) -> list:
